@@ -1,0 +1,164 @@
+"""Frame pose, position and orientation tasks: PD + feed-forward on a reference trajectory.
+
+Rows, for the selected axes of the task axes R (columns: task axes in WORLD; identity by default):
+
+    linear:   Rᵀ J_lin q̈ = Rᵀ (a_ref + K_d (v_ref − v) + K_p (p_ref − p) − J̇_lin v)
+    angular:  Rᵀ J_ang q̈ = Rᵀ (ω̇_ref + K_d (ω_ref − ω) + K_p log(R_ref R_fᵀ) − J̇_ang v)
+
+with p, v the frame origin's position and velocity and R_f, ω its orientation and angular velocity,
+all in WORLD axes (pinocchio's LOCAL_WORLD_ALIGNED).  Units: m, m/s, m/s², rad, rad/s, rad/s²;
+K_p in 1/s², K_d in 1/s.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.protocol import Layout, Task, TickInput, check_gain, check_weight
+from wbc.reference import as_motion_reference
+from wbc.state import RobotState
+
+OrientationReference = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def _as_orientation_reference(ref, what: str) -> OrientationReference:
+    if ref is None:
+        return None
+    if not callable(ref):
+        R = np.array(ref, dtype=float)
+        if R.shape != (3, 3) or not np.all(np.isfinite(R)) or not np.allclose(R.T @ R, np.eye(3), atol=1e-6):
+            raise ValueError(f"{what}: orientation reference must be a finite 3x3 rotation matrix")
+        zero = np.zeros(3)
+        ref = lambda t: (R, zero, zero)  # noqa: E731
+    R0, w0, dw0 = ref(0.0)
+    if np.shape(R0) != (3, 3) or np.shape(w0) != (3,) or np.shape(dw0) != (3,):
+        raise ValueError(f"{what}: orientation reference must return (3x3 rotation, ω (3), ω̇ (3))")
+    if not (np.all(np.isfinite(R0)) and np.all(np.isfinite(w0)) and np.all(np.isfinite(dw0))):
+        raise ValueError(f"{what}: orientation reference is not finite at t=0")
+    return ref
+
+
+class FrameTask(Task):
+    """Track a frame's pose on the selected axes.
+
+    Args:
+        frame: pinocchio frame name.
+        position: motion reference for the frame origin (WORLD, m) or a constant 3-vector; None = current
+            position at the first tick (only if no linear axis is selected).
+        orientation: 3x3 rotation (WORLD) or a callable t -> (R, ω, ω̇); None if no angular axis is used.
+        mask: six 0/1 flags (x, y, z, rx, ry, rz) of the task axes to control.
+        axes: 3x3 rotation whose columns are the task axes in WORLD (for masks in a tilted frame).
+        kp, kd: gains, scalars or six values (1/s², 1/s).
+        weight: cost weight (>= 0).
+    """
+
+    def __init__(self, frame: str, position=None, orientation=None, mask: Sequence[int] = (1, 1, 1, 1, 1, 1),
+                 axes=None, kp=100.0, kd=20.0, weight: float = 1.0, name: str | None = None):
+        self.name = name or f"frame_task[{frame}]"
+        self.frame = frame
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (6,):
+            raise ValueError(f"{self.name}: mask needs six flags (x, y, z, rx, ry, rz), got {mask.shape}")
+        self.mask = mask
+        self.rows = np.flatnonzero(mask)
+        self.dim = int(mask.sum())
+        if self.dim == 0:
+            raise ValueError(f"{self.name}: the mask selects no axis")
+        self.axes = np.eye(3) if axes is None else np.array(axes, dtype=float)
+        if self.axes.shape != (3, 3) or not np.allclose(self.axes.T @ self.axes, np.eye(3), atol=1e-9):
+            raise ValueError(f"{self.name}: axes must be a 3x3 rotation matrix")
+        self.kp = np.broadcast_to(check_gain(self.name, "kp", kp), (6,)).copy()
+        self.kd = np.broadcast_to(check_gain(self.name, "kd", kd), (6,)).copy()
+        self.weight = check_weight(self.name, weight)
+        if mask[:3].any():
+            if position is None:
+                raise ValueError(f"{self.name}: a linear axis is selected but no position reference is given")
+            self.position = as_motion_reference(position, 3, self.name)
+        else:
+            self.position = None
+        if mask[3:].any():
+            if orientation is None:
+                raise ValueError(f"{self.name}: an angular axis is selected but no orientation reference is given")
+        self.orientation = _as_orientation_reference(orientation, self.name)
+        self._index = -1
+        self._err = np.zeros(6)
+        self._acc = np.zeros(6)
+
+    def set_position(self, reference) -> None:
+        """Replace the position reference (motion reference or constant 3-vector)."""
+        self.position = as_motion_reference(reference, 3, self.name)
+
+    def set_orientation(self, reference) -> None:
+        self.orientation = _as_orientation_reference(reference, self.name)
+
+    def bind(self, layout: Layout, state: RobotState) -> None:
+        self._index = state.register_frame(self.frame)
+        self._nv = layout.nv
+
+    def desired_acceleration(self, state: RobotState, t: float) -> np.ndarray:
+        """The commanded spatial acceleration (6, WORLD axes) before rotation into the task axes."""
+        k = self._index
+        vel = state.velocity[k]
+        acc = self._acc
+        acc[:] = 0.0
+        if self.position is not None:
+            p_ref, v_ref, a_ref = self.position(t)
+            p = state.placement[k].translation
+            e = self.axes.T @ (np.asarray(p_ref) - p)
+            de = self.axes.T @ (np.asarray(v_ref) - vel[:3])
+            acc[:3] = self.axes @ (self.axes.T @ np.asarray(a_ref) + self.kd[:3] * de + self.kp[:3] * e)
+        if self.orientation is not None:
+            R_ref, w_ref, dw_ref = self.orientation(t)
+            e = self.axes.T @ pin.log3(np.asarray(R_ref) @ state.placement[k].rotation.T)
+            de = self.axes.T @ (np.asarray(w_ref) - vel[3:])
+            acc[3:] = self.axes @ (self.axes.T @ np.asarray(dw_ref) + self.kd[3:] * de + self.kp[3:] * e)
+        return acc
+
+    def fill(self, state: RobotState, tick: TickInput, A: np.ndarray, b: np.ndarray) -> None:
+        k = self._index
+        J = state.J[k]
+        acc = self.desired_acceleration(state, tick.t) - state.drift[k]
+        R = self.axes
+        lin_J, ang_J = R.T @ J[:3], R.T @ J[3:]
+        lin_b, ang_b = R.T @ acc[:3], R.T @ acc[3:]
+        full_J = np.vstack([lin_J, ang_J])
+        full_b = np.concatenate([lin_b, ang_b])
+        A[:, : self._nv] = full_J[self.rows]
+        b[:] = full_b[self.rows]
+
+    def error(self, state: RobotState, t: float) -> np.ndarray:
+        """Tracking error (6, task axes): position (m) then orientation (rad)."""
+        k = self._index
+        err = np.zeros(6)
+        if self.position is not None:
+            err[:3] = self.axes.T @ (np.asarray(self.position(t)[0]) - state.placement[k].translation)
+        if self.orientation is not None:
+            err[3:] = self.axes.T @ pin.log3(np.asarray(self.orientation(t)[0]) @ state.placement[k].rotation.T)
+        return err
+
+
+class FramePositionTask(FrameTask):
+    """Track a frame origin's position on the axes ``mask`` (three flags x, y, z of the task axes)."""
+
+    def __init__(self, frame: str, position, mask: Sequence[int] = (1, 1, 1), axes=None, kp=100.0, kd=20.0,
+                 weight: float = 1.0, name: str | None = None):
+        mask = tuple(mask)
+        if len(mask) != 3:
+            raise ValueError(f"position task on {frame!r}: mask needs three flags (x, y, z), got {mask}")
+        super().__init__(frame, position=position, mask=mask + (0, 0, 0), axes=axes, kp=kp, kd=kd, weight=weight,
+                         name=name or f"position_task[{frame}]")
+
+
+class FrameOrientationTask(FrameTask):
+    """Track a frame's orientation on the axes ``mask`` (three flags rx, ry, rz of the task axes)."""
+
+    def __init__(self, frame: str, orientation, mask: Sequence[int] = (1, 1, 1), axes=None, kp=100.0, kd=20.0,
+                 weight: float = 1.0, name: str | None = None):
+        mask = tuple(mask)
+        if len(mask) != 3:
+            raise ValueError(f"orientation task on {frame!r}: mask needs three flags (rx, ry, rz), got {mask}")
+        super().__init__(frame, orientation=orientation, mask=(0, 0, 0) + mask, axes=axes, kp=kp, kd=kd,
+                         weight=weight, name=name or f"orientation_task[{frame}]")

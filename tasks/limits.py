@@ -1,0 +1,113 @@
+"""Actuation and kinematic limits as inequality rows of the QP.
+
+- ``TorqueLimits``: −τ_max ≤ τ ≤ τ_max (N m).
+- ``JointPositionLimits``: acceleration bounds that brake in time.  With d = q_max − q the distance to
+  the upper limit and a_b the braking deceleration (rad/s²), the velocity the joint may have and still
+  stop before the limit is v_ok = sqrt(2 a_b d); the bound is q̈ ≤ max((v_ok − v) / dt, −a_b), so that
+  v ≤ v_ok after one control period and braking at a_b stops at the limit (mirror for the lower limit).
+- ``JointVelocityLimits``: (−v_max − v) / dt ≤ q̈ ≤ (v_max − v) / dt (rad/s).
+Bounds that cross (a state already outside its limits) are replaced by their midpoint, so the rows stay
+feasible and push back inside.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.protocol import Constraint, Layout, TickInput
+from wbc.state import RobotState
+
+
+def _vector(name: str, label: str, value, size: int) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy() if np.ndim(value) == 0 else np.asarray(value, float)
+    if arr.shape != (size,):
+        raise ValueError(f"{name}: {label} must have {size} entries, got shape {arr.shape}")
+    if np.any(np.isnan(arr)):
+        raise ValueError(f"{name}: {label} holds NaN")
+    return arr
+
+
+class TorqueLimits(Constraint):
+    """|τ_i| ≤ limits[i] (N m), one row per actuated joint."""
+
+    def __init__(self, limits, name: str = "torque_limits"):
+        self.name = name
+        self._limits_in = limits
+
+    def bind(self, layout: Layout, state: RobotState) -> None:
+        self.limits = _vector(self.name, "limits", self._limits_in, layout.na)
+        if np.any(self.limits <= 0):
+            raise ValueError(f"{self.name}: torque limits must be > 0, got {self.limits}")
+        self.n_in = layout.na
+        self._tau = layout.tau
+
+    n_in = 0
+
+    def fill(self, state: RobotState, tick: TickInput, C: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+        C[:, self._tau] = np.eye(self.n_in)
+        lower[:] = -self.limits
+        upper[:] = self.limits
+
+
+class _JointAccelerationBounds(Constraint):
+    """Shared: rows q̈_j on the actuated joints, bounds computed by ``bounds``."""
+
+    n_in = 0
+
+    def bind(self, layout: Layout, state: RobotState) -> None:
+        self.n_in = layout.na
+        self._first = layout.nv - layout.na
+        self._check(layout)
+
+    def _check(self, layout: Layout) -> None: ...
+
+    def fill(self, state: RobotState, tick: TickInput, C: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+        s = self._first
+        for i in range(self.n_in):
+            C[i, s + i] = 1.0
+        lo, hi = self.bounds(state.q[state.nq - self.n_in:], state.v[s:], tick.dt)
+        crossed = lo > hi
+        mid = 0.5 * (lo + hi)
+        lower[:] = np.where(crossed, mid, lo)
+        upper[:] = np.where(crossed, mid, hi)
+
+
+class JointPositionLimits(_JointAccelerationBounds):
+    """Keep q_min ≤ q ≤ q_max (rad) by braking at ``braking`` (rad/s²) in time."""
+
+    def __init__(self, lower, upper, braking: float = 20.0, name: str = "joint_position_limits"):
+        self.name = name
+        self._lower_in, self._upper_in = lower, upper
+        if not (np.isfinite(braking) and braking > 0):
+            raise ValueError(f"{name}: braking deceleration must be > 0, got {braking}")
+        self.braking = float(braking)
+
+    def _check(self, layout: Layout) -> None:
+        self.q_min = _vector(self.name, "lower", self._lower_in, layout.na)
+        self.q_max = _vector(self.name, "upper", self._upper_in, layout.na)
+        if np.any(self.q_min >= self.q_max):
+            raise ValueError(f"{self.name}: inconsistent limits, need lower < upper: {self.q_min} vs {self.q_max}")
+
+    def bounds(self, q: np.ndarray, v: np.ndarray, dt: float):
+        a = self.braking
+        v_up = np.sqrt(2 * a * np.maximum(self.q_max - q, 0.0))
+        v_lo = -np.sqrt(2 * a * np.maximum(q - self.q_min, 0.0))
+        hi = np.maximum((v_up - v) / dt, -a)
+        lo = np.minimum((v_lo - v) / dt, a)
+        return lo, hi
+
+
+class JointVelocityLimits(_JointAccelerationBounds):
+    """Keep |v_i| ≤ v_max[i] (rad/s) one control period ahead."""
+
+    def __init__(self, v_max, name: str = "joint_velocity_limits"):
+        self.name = name
+        self._vmax_in = v_max
+
+    def _check(self, layout: Layout) -> None:
+        self.v_max = _vector(self.name, "v_max", self._vmax_in, layout.na)
+        if np.any(self.v_max <= 0):
+            raise ValueError(f"{self.name}: velocity limits must be > 0, got {self.v_max}")
+
+    def bounds(self, q: np.ndarray, v: np.ndarray, dt: float):
+        return (-self.v_max - v) / dt, (self.v_max - v) / dt

@@ -1,0 +1,149 @@
+"""A point contact between a robot frame and a flat surface.
+
+Force variables λ_c (N): the components of the force *on the robot* along the columns of ``basis``
+(WORLD unit vectors).  The last column is the surface's outward normal n for a unilateral contact, so
+λ_c[-1] = f_n ≥ 0.  Three bases are usual:
+  - frictionless: basis = [n] (one component);
+  - planar robot with friction: basis = [t, n], t the surface tangent in the motion plane;
+  - 3-D with friction: basis = [t1, t2, n].
+
+Equality rows (rigid contact, drift-stabilised):  Bᵀ J_lin q̈ + Bᵀ J̇_lin v = −K_d Bᵀ ṗ − K_p g n̂
+with g the normal gap error (m) of the frame from the surface (frame-to-plane distance minus ``offset``,
+usually the tool radius), applied to the normal row only.  Inequality rows on λ_c:
+  - normal bounds f_min ≤ f_n ≤ f_max (unilateral only);
+  - friction pyramid with ``n_facets`` facets inscribed in the Coulomb cone ‖f_t‖ ≤ μ f_n:
+    (cos θ_i t1 + sin θ_i t2)·f_t ≤ μ cos(π / n_facets) f_n, θ_i = 2π i / n_facets (3-D), or
+    |f_t| ≤ μ f_n (planar, two rows).
+When ``active`` is False the formulation replaces the rows by λ_c = 0 (the contact is broken) and these
+bounds are relaxed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robots.scene import Surface
+from wbc.protocol import Contact, Layout, TickInput, check_gain
+from wbc.state import RobotState
+
+
+class PointContact(Contact):
+    """See the module docstring.
+
+    Args:
+        name: contact name (forces and measurements are keyed by it).
+        frame: the robot frame at the contact (for a spherical tool: the sphere centre).
+        basis: 3 x dim matrix of WORLD unit vectors; the last is the outward normal if unilateral.
+        mu: friction coefficient (> 0) when the basis has tangent columns; ignored if frictionless.
+        n_facets: facets of the friction pyramid (>= 3) for a 3-D basis.
+        f_min, f_max: normal-force bounds (N), 0 <= f_min <= f_max.
+        bilateral: no inequality rows (the surface can pull as well as push).
+        surface: the surface (for the gap error); None disables the position term.
+        offset: frame-to-surface distance at contact (m), e.g. the tool radius.
+        kp, kd: drift stabilisation gains (1/s², 1/s).
+    """
+
+    def __init__(self, name: str, frame: str, basis, mu: float = 0.0, n_facets: int = 4, f_min: float = 0.0,
+                 f_max: float = 1e4, bilateral: bool = False, surface: Surface | None = None, offset: float = 0.0,
+                 kp: float = 0.0, kd: float = 10.0, active: bool = True):
+        self.name = name
+        self.frame = frame
+        B = np.array(basis, dtype=float)
+        if B.ndim == 1:
+            B = B.reshape(3, 1)
+        if B.shape[0] != 3 or not 1 <= B.shape[1] <= 3:
+            raise ValueError(f"contact {name!r}: basis must be 3 x 1, 3 x 2 or 3 x 3, got {B.shape}")
+        if not np.all(np.isfinite(B)) or not np.allclose(B.T @ B, np.eye(B.shape[1]), atol=1e-9):
+            raise ValueError(f"contact {name!r}: basis columns must be finite orthonormal WORLD directions")
+        self.basis = B
+        self.dim = B.shape[1]
+        self.bilateral = bool(bilateral)
+        self.has_friction = self.dim > 1 and not self.bilateral
+        if self.has_friction and not (np.isfinite(mu) and mu > 0):
+            raise ValueError(f"contact {name!r}: friction coefficient mu must be > 0 with tangent directions, got {mu}")
+        self.mu = float(mu)
+        if self.dim == 3 and self.has_friction and int(n_facets) < 3:
+            raise ValueError(f"contact {name!r}: a friction pyramid needs n_facets >= 3, got {n_facets}")
+        self.n_facets = int(n_facets)
+        if not (np.isfinite(f_min) and np.isfinite(f_max) and 0 <= f_min <= f_max):
+            raise ValueError(f"contact {name!r}: normal-force bounds need 0 <= f_min <= f_max, got {f_min}, {f_max}")
+        self.f_min, self.f_max = float(f_min), float(f_max)
+        self.surface = surface
+        self.offset = float(offset)
+        self.kp = float(check_gain(f"contact {name!r}", "kp", kp)[0])
+        self.kd = float(check_gain(f"contact {name!r}", "kd", kd)[0])
+        self.active = bool(active)
+        self.n_in = 0 if self.bilateral else 1 + self._n_friction_rows()
+        self._friction = self._friction_rows()
+
+    @classmethod
+    def on_surface(cls, name: str, frame: str, surface: Surface, plane: tuple[int, int] | None = None,
+                   mu: float | None = None, offset: float = 0.0, **kwargs) -> "PointContact":
+        """A unilateral contact against ``surface``: frictionless if its mu is 0, planar if ``plane`` gives
+        the WORLD axes (e.g. (0, 2) for x-z) of a planar robot, otherwise 3-D."""
+        mu = surface.mu if mu is None else mu
+        R = surface.rotation
+        n = R[:, 2]
+        if mu == 0:
+            basis = n.reshape(3, 1)
+        elif plane is not None:
+            out = np.zeros(3)
+            out[3 - sum(plane)] = 1.0
+            t = np.cross(out, n)
+            basis = np.column_stack([t / np.linalg.norm(t), n])
+        else:
+            basis = R
+        return cls(name, frame, basis, mu=mu, surface=surface, offset=offset, **kwargs)
+
+    @property
+    def normal(self) -> np.ndarray:
+        return self.basis[:, -1]
+
+    def _n_friction_rows(self) -> int:
+        if not self.has_friction:
+            return 0
+        return 2 if self.dim == 2 else self.n_facets
+
+    def _friction_rows(self) -> np.ndarray:
+        rows = np.zeros((self._n_friction_rows(), self.dim))
+        if not self.has_friction:
+            return rows
+        if self.dim == 2:
+            rows[0] = [1.0, -self.mu]
+            rows[1] = [-1.0, -self.mu]
+        else:
+            c = self.mu * np.cos(np.pi / self.n_facets)
+            for i in range(self.n_facets):
+                th = 2 * np.pi * i / self.n_facets
+                rows[i] = [np.cos(th), np.sin(th), -c]
+        return rows
+
+    def bind(self, layout: Layout, state: RobotState) -> None:
+        self._index = state.register_frame(self.frame)
+
+    def jacobian(self, state: RobotState) -> np.ndarray:
+        """J_c = Bᵀ J_lin (dim x nv), the contact Jacobian in the contact basis."""
+        return self.basis.T @ state.J[self._index][:3]
+
+    def gap(self, state: RobotState) -> float:
+        """Normal distance error (m): frame-to-surface distance minus ``offset`` (0 without a surface)."""
+        if self.surface is None:
+            return 0.0
+        return self.surface.signed_distance(state.placement[self._index].translation) - self.offset
+
+    def fill(self, state: RobotState, tick: TickInput, Jc: np.ndarray, rhs: np.ndarray,
+             C: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+        k = self._index
+        B = self.basis
+        Jc[:] = B.T @ state.J[k][:3]
+        rhs[:] = -B.T @ state.drift[k][:3] - self.kd * (B.T @ state.velocity[k][:3])
+        rhs[-1] -= self.kp * self.gap(state)
+        if self.bilateral:
+            return
+        C[0, -1] = 1.0
+        lower[0], upper[0] = (self.f_min, self.f_max) if self.active else (-np.inf, np.inf)
+        nf = self._friction.shape[0]
+        if nf:
+            C[1:] = self._friction
+            lower[1:] = -np.inf
+            upper[1:] = 0.0 if self.active else np.inf

@@ -1,0 +1,65 @@
+"""Joint posture task: q̈ = q̈_ref + K_d (v_ref − v) + K_p (q_ref ⊖ q) on the actuated joints (rad, rad/s)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.protocol import Layout, Task, TickInput, check_gain, check_weight
+from wbc.reference import as_motion_reference
+from wbc.state import RobotState
+
+
+class PostureTask(Task):
+    """Hold or track a joint configuration.
+
+    Args:
+        reference: target configuration (nq, rad) or a callable t -> (q_ref, v_ref, a_ref).
+        kp, kd: gains (1/s², 1/s), scalars or one per actuated joint.
+        weight: cost weight (>= 0).
+    """
+
+    def __init__(self, reference, kp=10.0, kd=None, weight: float = 1e-3, name: str = "posture"):
+        self.name = name
+        self.weight = check_weight(name, weight)
+        self._reference_in = reference
+        self.kp_in = check_gain(name, "kp", kp)
+        self.kd_in = check_gain(name, "kd", 2.0 * np.sqrt(self.kp_in) if kd is None else kd)
+        self.dim = 0
+
+    def bind(self, layout: Layout, state: RobotState) -> None:
+        model = state.model
+        self.model = model
+        self.dim = layout.na
+        self._first = layout.nv - layout.na  # skip the floating base's 6 rows
+        ref = self._reference_in
+        if not callable(ref):
+            q = np.asarray(ref, dtype=float)
+            if q.shape != (model.nq,):
+                raise ValueError(f"{self.name}: reference must have nq={model.nq} entries, got {q.shape}")
+            zero = np.zeros(model.nv)
+            ref = (lambda qq: (lambda t: (qq, zero, zero)))(q.copy())
+        q0, v0, a0 = ref(0.0)
+        if np.shape(q0) != (model.nq,) or np.shape(v0) != (model.nv,) or np.shape(a0) != (model.nv,):
+            raise ValueError(f"{self.name}: reference must return (q (nq={model.nq}), v (nv), a (nv))")
+        if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0)) and np.all(np.isfinite(a0))):
+            raise ValueError(f"{self.name}: reference is not finite at t=0")
+        self.reference = ref
+        for label, g in (("kp", self.kp_in), ("kd", self.kd_in)):
+            if g.size not in (1, self.dim):
+                raise ValueError(f"{self.name}: {label} needs 1 or {self.dim} values, got {g.size}")
+        self.kp = np.broadcast_to(self.kp_in, (self.dim,)).copy()
+        self.kd = np.broadcast_to(self.kd_in, (self.dim,)).copy()
+
+    def set_reference(self, q_ref) -> None:
+        q = np.asarray(q_ref, dtype=float)
+        zero = np.zeros(self.model.nv)
+        self.reference = lambda t: (q, zero, zero)
+
+    def fill(self, state: RobotState, tick: TickInput, A: np.ndarray, b: np.ndarray) -> None:
+        q_ref, v_ref, a_ref = self.reference(tick.t)
+        s = self._first
+        err = pin.difference(self.model, state.q, q_ref)[s:]
+        for i in range(self.dim):
+            A[i, s + i] = 1.0
+        b[:] = np.asarray(a_ref)[s:] + self.kd * (np.asarray(v_ref)[s:] - state.v[s:]) + self.kp * err

@@ -1,0 +1,132 @@
+"""The interface every controller shares (the QP and the closed-form laws), and its result record.
+
+A controller is built once (all checks that can be made then are made then, and raise ``ValueError``
+naming the problem) and then called once per tick:
+
+    result = controller.compute(q, v, t, measured_forces)
+
+It never raises inside ``compute``.  When it cannot produce a trustworthy torque (non-finite state or
+reference, failed solve, non-finite solution) it returns the *safe torque* and a status saying why.
+
+Safe torque (documented fallback): gravity compensation at the last finite configuration, plus joint
+damping ``-SAFE_DAMPING * v`` when v is finite, clipped to the torque limits; zeros if no finite
+configuration was ever seen.  It holds the arm against gravity and bleeds off its velocity.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+import pinocchio as pin
+
+SAFE_DAMPING = 2.0  # N m s / rad, the damping of the safe torque
+
+
+class Status(str, enum.Enum):
+    """Why a tick's torque is what it is."""
+
+    OK = "ok"
+    NONFINITE_STATE = "nonfinite_state"  # q or v had a NaN or inf; safe torque returned
+    BAD_STATE_SHAPE = "bad_state_shape"  # q or v had the wrong size; safe torque returned
+    NONFINITE_REFERENCE = "nonfinite_reference"  # a task reference was NaN or inf; safe torque returned
+    NONFINITE_MEASUREMENT = "nonfinite_measurement"  # a measured force was NaN/inf; ignored, tick solved without it
+    SOLVER_FAILED = "solver_failed"  # the QP solver did not converge or found the problem infeasible
+    NONFINITE_SOLUTION = "nonfinite_solution"  # the solver returned NaN/inf; safe torque returned
+    LAW_FAILED = "law_failed"  # a closed-form law hit a singular matrix; safe torque returned
+    INTERNAL_ERROR = "internal_error"  # any other exception, caught; safe torque returned
+
+
+@dataclass
+class ControlResult:
+    """What one tick produced.
+
+    Attributes:
+        tau: joint torques to apply (na, N m).
+        qdd: joint accelerations the controller expects (nv, rad/s²), NaN where it does not model them.
+        forces: per contact name, the contact force it expects, in the contact's basis (N).
+        status: see ``Status``; anything but OK/NONFINITE_MEASUREMENT means ``tau`` is the safe torque.
+        message: human-readable detail of the status.
+        iterations: solver iterations (0 for closed-form laws, -1 if the back end does not say).
+        timings: seconds spent in 'update' (pinocchio), 'assembly' (rows), 'solve' (QP), 'total'.
+    """
+
+    tau: np.ndarray
+    qdd: np.ndarray
+    forces: dict[str, np.ndarray] = field(default_factory=dict)
+    status: Status = Status.OK
+    message: str = ""
+    iterations: int = 0
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status in (Status.OK, Status.NONFINITE_MEASUREMENT)
+
+
+class Controller(ABC):
+    """Base class: input checks, the safe torque, and the never-raise wrapper around ``_compute``."""
+
+    name: str = "controller"
+
+    def __init__(self, model: pin.Model, torque_limits: np.ndarray):
+        self.model = model
+        self.nq, self.nv = model.nq, model.nv
+        self.na = self.nv - 6 if _has_free_flyer(model) else self.nv
+        limits = np.asarray(torque_limits, dtype=float)
+        if limits.shape != (self.na,) or not np.all(limits > 0):
+            raise ValueError(f"torque_limits must be {self.na} positive values (N m), got {limits}")
+        self.torque_limits = limits
+        self._gravity_data = model.createData()
+        self._last_finite_q: np.ndarray | None = None
+
+    def compute(self, q, v, t: float = 0.0, measured_forces: Mapping[str, np.ndarray] | None = None) -> ControlResult:
+        """Torques for state (q [nq], v [nv]) at time t (s); ``measured_forces`` maps a contact name to the
+        measured force on the robot (3-vector, WORLD frame, N).  Never raises."""
+        start = time.perf_counter()
+        try:
+            q = np.asarray(q, dtype=float)
+            v = np.asarray(v, dtype=float)
+            if q.shape != (self.nq,) or v.shape != (self.nv,):
+                return self.safe_result(q, v, Status.BAD_STATE_SHAPE,
+                                        f"expected q of size {self.nq} and v of size {self.nv}, got {q.shape}, {v.shape}")
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+                return self.safe_result(q, v, Status.NONFINITE_STATE, "q or v holds NaN or inf")
+            if not np.isfinite(t):
+                return self.safe_result(q, v, Status.NONFINITE_STATE, f"time t={t} is not finite")
+            self._last_finite_q = q.copy()
+            result = self._compute(q, v, float(t), measured_forces or {})
+            if result.ok and not np.all(np.isfinite(result.tau)):
+                return self.safe_result(q, v, Status.NONFINITE_SOLUTION, "the torque held NaN or inf")
+        except Exception as exc:  # the loop must survive anything: report it, return the safe torque
+            result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+        result.timings["total"] = time.perf_counter() - start
+        return result
+
+    @abstractmethod
+    def _compute(self, q: np.ndarray, v: np.ndarray, t: float, measured: Mapping[str, np.ndarray]) -> ControlResult:
+        """The controller's own law, on a finite state."""
+
+    def reset(self) -> None:
+        """Forget integrators and warm starts (call between runs)."""
+
+    def safe_torque(self, v: np.ndarray | None = None) -> np.ndarray:
+        """The documented fallback torque (see the module docstring)."""
+        if self._last_finite_q is None:
+            return np.zeros(self.na)
+        g = pin.computeGeneralizedGravity(self.model, self._gravity_data, self._last_finite_q)
+        tau = g[self.nv - self.na:].copy()
+        if v is not None and np.shape(v) == (self.nv,) and np.all(np.isfinite(v)):
+            tau -= SAFE_DAMPING * np.asarray(v)[self.nv - self.na:]
+        return np.clip(tau, -self.torque_limits, self.torque_limits)
+
+    def safe_result(self, q, v, status: Status, message: str) -> ControlResult:
+        return ControlResult(tau=self.safe_torque(v), qdd=np.full(self.nv, np.nan), status=status, message=message)
+
+
+def _has_free_flyer(model: pin.Model) -> bool:
+    return model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"

@@ -1,0 +1,38 @@
+"""Damped least-squares inverse kinematics, used to place a robot at a scenario's start."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def solve_ik(model: pin.Model, frame: str, position, rotation=None, q_init=None, rows=None,
+             iterations: int = 500, tol: float = 1e-10, damping: float = 1e-6) -> np.ndarray:
+    """A configuration that puts ``frame`` at ``position`` (WORLD, m) and, if given, ``rotation`` (3x3).
+
+    ``rows`` picks the rows of the 6-D error (x, y, z, rx, ry, rz) to satisfy (default: all that are
+    specified).  Raises ValueError if the target is not reached to ``tol``.
+    """
+    if not model.existFrame(frame):
+        raise ValueError(f"unknown frame {frame!r}")
+    data = model.createData()
+    fid = model.getFrameId(frame)
+    q = pin.neutral(model) if q_init is None else np.array(q_init, dtype=float)
+    if rows is None:
+        rows = list(range(3)) if rotation is None else list(range(6))
+    rows = np.asarray(rows)
+    err = np.zeros(6)
+    for _ in range(iterations):
+        pin.framesForwardKinematics(model, data, q)
+        oMf = data.oMf[fid]
+        err[:3] = np.asarray(position) - oMf.translation
+        err[3:] = 0.0 if rotation is None else pin.log3(np.asarray(rotation) @ oMf.rotation.T)
+        e = err[rows]
+        if np.linalg.norm(e) < tol:
+            return q
+        J = pin.computeFrameJacobian(model, data, q, fid, LWA)[rows]
+        dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(rows)), e)
+        q = pin.integrate(model, q, dq)
+    raise ValueError(f"inverse kinematics of {frame!r} did not converge (residual {np.linalg.norm(e):.2e})")

@@ -1,0 +1,137 @@
+"""The small protocol that tasks, contacts and limits implement (the classes in ``tasks/``).
+
+The decision vector of the QP is x = [q̈ (nv); τ (na); λ (nλ)], and ``Layout`` says where each block
+and each contact's forces sit in it.  Every piece is *bound* once when the controller is built (it
+resolves frame names, checks its sizes and parameters, and raises ``ValueError`` naming any problem),
+then *filled* each tick into rows preallocated by the formulation.
+
+- ``Task``: a cost  weight · ‖A x − b‖²  of ``dim`` rows.
+- ``Contact``: ``dim`` force components λ_c (in a basis of WORLD directions, force on the robot), ``dim``
+  equality rows  J_c q̈ + J̇_c v = a*  (rigid contact with drift stabilisation), and ``n_in`` inequality
+  rows on λ_c (friction pyramid, normal-force bounds).  Its −J_cᵀ also enters the dynamics rows.
+- ``Constraint``: ``n_in`` inequality rows  l ≤ C x ≤ u  (torque bounds, joint limits).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from wbc.state import RobotState
+
+
+@dataclass
+class Layout:
+    """Sizes and offsets of x = [q̈; τ; λ]."""
+
+    nv: int
+    na: int
+    contact_offsets: dict[str, int] = field(default_factory=dict)
+    contact_dims: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def n_forces(self) -> int:
+        return sum(self.contact_dims.values())
+
+    @property
+    def nx(self) -> int:
+        return self.nv + self.na + self.n_forces
+
+    @property
+    def qdd(self) -> slice:
+        return slice(0, self.nv)
+
+    @property
+    def tau(self) -> slice:
+        return slice(self.nv, self.nv + self.na)
+
+    @property
+    def forces(self) -> slice:
+        return slice(self.nv + self.na, self.nx)
+
+    def force_slice(self, contact: str) -> slice:
+        """Where contact ``contact``'s force components sit in x."""
+        if contact not in self.contact_offsets:
+            raise ValueError(f"unknown contact {contact!r}; contacts: {list(self.contact_offsets)}")
+        start = self.nv + self.na + self.contact_offsets[contact]
+        return slice(start, start + self.contact_dims[contact])
+
+
+@dataclass
+class TickInput:
+    """What a tick knows besides the robot state: time (s) and measured contact forces.
+
+    ``measured`` maps a contact name to the force on the robot (3-vector, WORLD, N)."""
+
+    t: float
+    measured: Mapping[str, np.ndarray]
+    dt: float
+
+
+class Task(ABC):
+    """A weighted least-squares cost on x."""
+
+    name: str
+    weight: float
+    dim: int
+
+    @abstractmethod
+    def bind(self, layout: Layout, state: RobotState) -> None:
+        """Resolve names and check sizes; raise ValueError naming the problem."""
+
+    @abstractmethod
+    def fill(self, state: RobotState, tick: TickInput, A: np.ndarray, b: np.ndarray) -> None:
+        """Write this task's rows: A (dim x nx, zeroed by the caller) and b (dim)."""
+
+    def reset(self) -> None:
+        """Forget internal state (integrators)."""
+
+
+class Contact(ABC):
+    """A contact: force variables, acceleration equality rows and inequality rows on its forces."""
+
+    name: str
+    frame: str
+    dim: int
+    n_in: int
+    active: bool
+
+    @abstractmethod
+    def bind(self, layout: Layout, state: RobotState) -> None: ...
+
+    @abstractmethod
+    def fill(self, state: RobotState, tick: TickInput, Jc: np.ndarray, rhs: np.ndarray,
+             C: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+        """Write J_c (dim x nv) and the rhs a* − J̇_c v (dim) of the contact rows, and the inequality
+        rows C λ_c in [lower, upper] (C: n_in x dim)."""
+
+
+class Constraint(ABC):
+    """Inequality rows l ≤ C x ≤ u."""
+
+    name: str
+    n_in: int
+
+    @abstractmethod
+    def bind(self, layout: Layout, state: RobotState) -> None: ...
+
+    @abstractmethod
+    def fill(self, state: RobotState, tick: TickInput, C: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
+        """Write the rows (C: n_in x nx, zeroed by the caller)."""
+
+
+def check_weight(name: str, weight: float) -> float:
+    w = float(weight)
+    if not np.isfinite(w) or w < 0:
+        raise ValueError(f"{name}: weight must be finite and >= 0, got {weight}")
+    return w
+
+
+def check_gain(name: str, label: str, gain) -> np.ndarray:
+    g = np.atleast_1d(np.asarray(gain, dtype=float))
+    if not np.all(np.isfinite(g)) or np.any(g < 0):
+        raise ValueError(f"{name}: gain {label} must be finite and >= 0, got {gain}")
+    return g

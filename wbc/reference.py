@@ -1,0 +1,108 @@
+"""References as functions of time, shared by the QP tasks and the closed-form laws.
+
+A *motion reference* is a callable ``t -> (position, velocity, acceleration)`` (WORLD frame; m, m/s,
+m/s² for points; for joint postures rad, rad/s, rad/s²).  A *force reference* is a callable
+``t -> force`` (N).  Plain arrays are accepted wherever a reference is and mean a constant target.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Union
+
+import numpy as np
+
+MotionReference = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+ForceReference = Callable[[float], np.ndarray]
+
+
+def constant_motion(target) -> MotionReference:
+    """A motion reference that stays at ``target`` with zero velocity and acceleration."""
+    p = np.array(target, dtype=float)
+    zero = np.zeros_like(p)
+    return lambda t: (p, zero, zero)
+
+
+def as_motion_reference(ref: Union[MotionReference, np.ndarray, list, tuple], size: int, what: str) -> MotionReference:
+    """Turn ``ref`` into a motion reference and check at t = 0 that it returns finite vectors of ``size``."""
+    if not callable(ref):
+        ref = constant_motion(ref)
+    sample = ref(0.0)
+    if not (isinstance(sample, tuple) and len(sample) == 3):
+        raise ValueError(f"{what}: a motion reference must return (position, velocity, acceleration)")
+    for part, label in zip(sample, ("position", "velocity", "acceleration")):
+        arr = np.asarray(part, dtype=float)
+        if arr.shape != (size,):
+            raise ValueError(f"{what}: reference {label} must have {size} entries, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{what}: reference {label} is not finite at t=0: {arr}")
+    return ref
+
+
+def as_force_reference(ref: Union[ForceReference, np.ndarray, list, tuple, float], size: int, what: str) -> ForceReference:
+    """Turn ``ref`` into a force reference and check at t = 0 that it returns a finite vector of ``size``."""
+    if not callable(ref):
+        value = np.atleast_1d(np.array(ref, dtype=float))
+        ref = lambda t: value  # noqa: E731
+    arr = np.atleast_1d(np.asarray(ref(0.0), dtype=float))
+    if arr.shape != (size,):
+        raise ValueError(f"{what}: force reference must have {size} entries, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{what}: force reference is not finite at t=0: {arr}")
+    return ref
+
+
+def sine_motion(center, axis, amplitude: float, frequency: float) -> MotionReference:
+    """p(t) = center + amplitude sin(2π f t) axis (m, Hz), with its exact derivatives."""
+    c = np.array(center, dtype=float)
+    a = np.array(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    w = 2.0 * np.pi * frequency
+
+    def ref(t: float):
+        s, co = np.sin(w * t), np.cos(w * t)
+        return c + amplitude * s * a, amplitude * w * co * a, -amplitude * w * w * s * a
+
+    return ref
+
+
+def circle_motion(center, axis_u, axis_v, radius: float, frequency: float) -> MotionReference:
+    """p(t) = center + r (cos(2π f t) u + sin(2π f t) v) (m, Hz), with its exact derivatives."""
+    c = np.array(center, dtype=float)
+    u = np.array(axis_u, dtype=float) / np.linalg.norm(axis_u)
+    v = np.array(axis_v, dtype=float) / np.linalg.norm(axis_v)
+    w = 2.0 * np.pi * frequency
+
+    def ref(t: float):
+        co, s = np.cos(w * t), np.sin(w * t)
+        return (c + radius * (co * u + s * v), radius * w * (-s * u + co * v), -radius * w * w * (co * u + s * v))
+
+    return ref
+
+
+def step_profile(times, values) -> ForceReference:
+    """A piecewise-constant profile: ``values[i]`` from ``times[i]`` on (values[0] before times[0])."""
+    times = np.asarray(times, dtype=float)
+    values = [np.atleast_1d(np.asarray(v, dtype=float)) for v in values]
+    if len(times) != len(values):
+        raise ValueError("step_profile needs one value per switching time")
+
+    def ref(t: float):
+        i = int(np.searchsorted(times, t, side="right")) - 1
+        return values[max(i, 0)]
+
+    return ref
+
+
+def smooth_step_profile(times, values, ramp: float = 0.1) -> ForceReference:
+    """Like ``step_profile`` but each change is a C¹ cosine ramp of ``ramp`` seconds."""
+    times = np.asarray(times, dtype=float)
+    values = [np.atleast_1d(np.asarray(v, dtype=float)) for v in values]
+
+    def ref(t: float):
+        out = values[0].copy()
+        for i in range(1, len(times)):
+            s = np.clip((t - times[i]) / ramp, 0.0, 1.0)
+            out = out + (values[i] - values[i - 1]) * 0.5 * (1 - np.cos(np.pi * s))
+        return out
+
+    return ref

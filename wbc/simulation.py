@@ -1,0 +1,131 @@
+"""Run any controller against MuJoCo in closed loop.
+
+The controller runs at ``control_dt`` (default 1 ms, 1 kHz); between two ticks MuJoCo takes as many of
+its own steps (``robot.mj_model.opt.timestep``) as fit, with the torque held (zero-order hold) and
+clamped by the actuators' ``ctrlrange``.  Each tick reads q, v and the contact force of every contact
+geom from MuJoCo and hands them to the controller.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Mapping
+
+import mujoco
+import numpy as np
+
+from robots.robot import Robot
+from wbc.controller import Controller
+from wbc.log import RunLog
+
+
+class MujocoSimulation:
+    """The MuJoCo side of the loop: state in, torques out, contact forces read off ``MjData``."""
+
+    def __init__(self, robot: Robot, q0, v0=None):
+        self.robot = robot
+        self.model = robot.mj_model
+        self.data = mujoco.MjData(self.model)
+        self.reset(q0, v0)
+        self._geom_ids = {name: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
+                          for name in robot.contact_geoms}
+        self._tool_site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, robot.tool_frame)
+        self._f6 = np.zeros(6)
+
+    def reset(self, q0, v0=None) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = q0
+        self.data.qvel[:] = 0.0 if v0 is None else v0
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.data.qpos.copy()
+
+    @property
+    def v(self) -> np.ndarray:
+        return self.data.qvel.copy()
+
+    @property
+    def tool_position(self) -> np.ndarray:
+        return self.data.site_xpos[self._tool_site].copy()
+
+    def contact_force(self, geom: str) -> np.ndarray:
+        """Total force (WORLD, N) that the environment applies on robot geom ``geom``."""
+        gid = self._geom_ids[geom]
+        total = np.zeros(3)
+        d = self.data
+        for i in range(d.ncon):
+            con = d.contact[i]
+            if con.geom1 != gid and con.geom2 != gid:
+                continue
+            mujoco.mj_contactForce(self.model, d, i, self._f6)
+            frame = con.frame.reshape(3, 3)  # rows: normal (from geom1 to geom2), tangent 1, tangent 2
+            f_world = frame.T @ self._f6[:3]  # force of geom1 on geom2
+            total += f_world if con.geom2 == gid else -f_world
+        return total
+
+    def step(self, tau: np.ndarray, duration: float) -> None:
+        """Apply ``tau`` (N m, clamped by the actuators) for ``duration`` seconds of simulated time."""
+        self.data.ctrl[:] = tau
+        n = max(1, int(round(duration / self.model.opt.timestep)))
+        for _ in range(n):
+            mujoco.mj_step(self.model, self.data)
+
+
+def run(controller: Controller, robot: Robot, duration: float, q0, v0=None, control_dt: float = 1e-3,
+        contacts: Mapping[str, str] | None = None, references: Mapping[str, Callable[[float], np.ndarray]] | None = None,
+        force_feedback: bool = True, on_tick: Callable[[int, MujocoSimulation, RunLog], None] | None = None,
+        simulation: MujocoSimulation | None = None) -> RunLog:
+    """Close the loop for ``duration`` seconds and return the log.
+
+    Args:
+        controller: any ``wbc.Controller``.
+        robot: the simulated robot (may differ from the controller's model, for robustness studies).
+        q0, v0: initial state.
+        control_dt: control period (s).
+        contacts: maps a controller contact name to the robot's contact geom whose MuJoCo force is measured
+            (default: the robot's first contact geom for every contact of the controller).
+        references: signals to log each tick (name -> callable of t).
+        force_feedback: hand the measured forces to the controller (False: no force sensor).
+        on_tick: called after each tick with (tick index, simulation, log), e.g. by a viewer.
+        simulation: an existing ``MujocoSimulation`` to continue (q0/v0 are then ignored).
+    """
+    sim = simulation or MujocoSimulation(robot, q0, v0)
+    if contacts is None:
+        names = [c.name for c in getattr(controller, "contacts", [])]
+        contacts = {n: robot.contact_geoms[0] for n in names}
+    n_ticks = int(round(duration / control_dt))
+    log = RunLog.allocate(controller.name, n_ticks, robot.mj_model.nq, robot.mj_model.nv, robot.mj_model.nu)
+    for name in contacts:
+        log.measured[name] = np.zeros((n_ticks, 3))
+    refs = dict(references or {})
+    for name, fn in refs.items():
+        log.references[name] = np.zeros((n_ticks, np.atleast_1d(fn(0.0)).size))
+    for k in range(n_ticks):
+        t = sim.time
+        q, v = sim.q, sim.v
+        measured = {name: sim.contact_force(geom) for name, geom in contacts.items()}
+        result = controller.compute(q, v, t, measured if force_feedback else None)
+        log.t[k], log.q[k], log.v[k], log.tool[k] = t, q, v, sim.tool_position
+        log.tau[k] = result.tau
+        log.status[k] = result.status.value
+        log.iterations[k] = result.iterations
+        log.solve_time[k] = result.timings.get("solve", 0.0)
+        log.total_time[k] = result.timings.get("total", 0.0)
+        for name, f in measured.items():
+            log.measured[name][k] = f
+        for name, f in result.forces.items():
+            if name not in log.commanded:
+                log.commanded[name] = np.full((n_ticks, np.size(f)), np.nan)
+            log.commanded[name][k] = f
+        for name, fn in refs.items():
+            log.references[name][k] = np.atleast_1d(fn(t))
+        sim.step(result.tau, control_dt)
+        log.tau_applied[k] = sim.data.actuator_force
+        if on_tick is not None:
+            on_tick(k, sim, log)
+    return log

@@ -1,0 +1,145 @@
+"""QP solver back ends behind one call:  minimise ½ xᵀH x + gᵀx  s.t.  A x = b,  l ≤ C x ≤ u.
+
+- ``ProxsuiteSolver`` (default, name ``"proxsuite"``): proxsuite's dense ProxQP object, built once at the
+  first solve and then updated (``update``) and warm-started from the previous solution each tick.
+- ``QpsolversSolver``: any back end of the ``qpsolvers`` package by name (``osqp``, ``daqp``,
+  ``quadprog``, ``clarabel``, ``piqp``, ``proxqp``); two-sided rows become G x ≤ h rows.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+BIG = 1e20  # stands for an infinite bound where a back end wants finite numbers
+
+
+@dataclass
+class SolveOutput:
+    """x (or None), whether it is a solution, the back end's status text, iterations (-1 unknown), seconds."""
+
+    x: np.ndarray | None
+    ok: bool
+    status: str
+    iterations: int
+    solve_time: float
+
+
+class QPSolver(ABC):
+    name: str
+
+    @abstractmethod
+    def solve(self, H, g, A, b, C, l, u) -> SolveOutput: ...
+
+    def reset(self) -> None:
+        """Drop warm-start data."""
+
+
+class ProxsuiteSolver(QPSolver):
+    """proxsuite dense ProxQP, reused across ticks with warm start."""
+
+    name = "proxsuite"
+
+    def __init__(self, eps_abs: float = 1e-10, max_iter: int = 1000):
+        import proxsuite
+
+        self._proxsuite = proxsuite
+        self.eps_abs = eps_abs
+        self.max_iter = max_iter
+        self._qp = None
+
+    def reset(self) -> None:
+        self._qp = None
+
+    def solve(self, H, g, A, b, C, l, u) -> SolveOutput:
+        proxqp = self._proxsuite.proxqp
+        l = np.clip(l, -BIG, BIG)
+        u = np.clip(u, -BIG, BIG)
+        start = time.perf_counter()
+        if self._qp is None:
+            n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
+            qp = proxqp.dense.QP(n, n_eq, n_in)
+            qp.settings.eps_abs = self.eps_abs
+            qp.settings.eps_rel = 0.0
+            qp.settings.max_iter = self.max_iter
+            qp.settings.verbose = False
+            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.init(H, g, A, b, C, l, u)
+            self._qp = qp
+        else:
+            self._qp.update(H, g, A, b, C, l, u)
+        self._qp.solve()
+        elapsed = time.perf_counter() - start
+        info = self._qp.results.info
+        ok = info.status == proxqp.QPSolverOutput.PROXQP_SOLVED
+        x = self._qp.results.x.copy()
+        if not ok:
+            self._qp = None  # do not warm start from a failed solve
+        return SolveOutput(x if ok else None, ok, str(info.status).split(".")[-1], int(info.iter), elapsed)
+
+
+class QpsolversSolver(QPSolver):
+    """A qpsolvers back end, called afresh each tick (qpsolvers keeps no solver object)."""
+
+    SETTINGS = {
+        "osqp": dict(eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=200000, verbose=False),
+        "clarabel": dict(tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12, verbose=False),
+        "piqp": dict(eps_abs=1e-10, eps_rel=1e-12, verbose=False),
+        "proxqp": dict(eps_abs=1e-10, eps_rel=0.0),
+        "daqp": {},
+        "quadprog": {},
+    }
+
+    def __init__(self, name: str):
+        import qpsolvers
+
+        if name not in qpsolvers.available_solvers:
+            raise ValueError(f"QP back end {name!r} is not installed; available: {sorted(qpsolvers.available_solvers)}")
+        self._qpsolvers = qpsolvers
+        self.name = name
+
+    def solve(self, H, g, A, b, C, l, u) -> SolveOutput:
+        upper_rows = np.isfinite(u) & (u < BIG)
+        lower_rows = np.isfinite(l) & (l > -BIG)
+        G = np.vstack([C[upper_rows], -C[lower_rows]])
+        h = np.concatenate([u[upper_rows], -l[lower_rows]])
+        problem = self._qpsolvers.Problem(H, g, G if G.size else None, h if G.size else None,
+                                          A if A.size else None, b if A.size else None)
+        start = time.perf_counter()
+        try:
+            sol = self._qpsolvers.solve_problem(problem, solver=self.name, **self.SETTINGS.get(self.name, {}))
+        except Exception as exc:  # a back end may raise on an infeasible problem
+            return SolveOutput(None, False, f"{type(exc).__name__}: {exc}", -1, time.perf_counter() - start)
+        elapsed = time.perf_counter() - start
+        ok = bool(sol.found) and sol.x is not None and np.all(np.isfinite(sol.x))
+        return SolveOutput(sol.x if ok else None, ok, "solved" if ok else "not found", _iterations(sol.extras), elapsed)
+
+
+def _iterations(extras) -> int:
+    for key in ("iter", "iterations", "iter_count"):
+        if isinstance(extras, dict) and key in extras:
+            return int(extras[key])
+    info = extras.get("info") if isinstance(extras, dict) else None
+    for attr in ("iter", "iterations"):
+        if info is not None and hasattr(info, attr):
+            return int(getattr(info, attr))
+    return -1
+
+
+def backend_names() -> list[str]:
+    """Names ``make_solver`` takes on this machine."""
+    import qpsolvers
+
+    return ["proxsuite"] + sorted(n for n in QpsolversSolver.SETTINGS if n in qpsolvers.available_solvers)
+
+
+def make_solver(name: str = "proxsuite") -> QPSolver:
+    """A solver by name: ``proxsuite`` (dense ProxQP, warm-started) or a qpsolvers back end."""
+    if name == "proxsuite":
+        return ProxsuiteSolver()
+    if name in QpsolversSolver.SETTINGS:
+        return QpsolversSolver(name)
+    raise ValueError(f"unknown QP back end {name!r}; choose one of {backend_names()}")
