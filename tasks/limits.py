@@ -2,8 +2,9 @@
 
 - ``TorqueLimits``: −τ_max ≤ τ ≤ τ_max (N m).
 - ``JointPositionLimits``: acceleration bounds that brake in time.  With d = q_max − q the distance to
-  the upper limit and a_b the braking deceleration (rad/s²), the velocity the joint may have and still
-  stop before the limit is v_ok = sqrt(2 a_b d); the bound is q̈ ≤ max((v_ok − v) / dt, −a_b), so that
+  the upper limit from where the joint will be one period ahead (d = q_max − q − v dt) and a_b the braking
+  deceleration (rad/s²), the velocity the joint may have and still stop before the limit is
+  v_ok = sqrt(2 a_b d); the bound is q̈ ≤ max((v_ok − v) / dt, −a_b), so that
   v ≤ v_ok after one control period and braking at a_b stops at the limit (mirror for the lower limit).
 - ``JointVelocityLimits``: (−v_max − v) / dt ≤ q̈ ≤ (v_max − v) / dt (rad/s).
 Bounds that cross (a state already outside its limits) are replaced by their midpoint, so the rows stay
@@ -90,8 +91,9 @@ class JointPositionLimits(_JointAccelerationBounds):
 
     def bounds(self, q: np.ndarray, v: np.ndarray, dt: float):
         a = self.braking
-        v_up = np.sqrt(2 * a * np.maximum(self.q_max - q, 0.0))
-        v_lo = -np.sqrt(2 * a * np.maximum(q - self.q_min, 0.0))
+        q_next = q + v * dt  # where the joint is one period ahead at its present velocity
+        v_up = np.sqrt(2 * a * np.maximum(self.q_max - q_next, 0.0))
+        v_lo = -np.sqrt(2 * a * np.maximum(q_next - self.q_min, 0.0))
         hi = np.maximum((v_up - v) / dt, -a)
         lo = np.minimum((v_lo - v) / dt, a)
         return lo, hi

@@ -17,10 +17,12 @@ class PostureTask(Task):
         reference: target configuration (nq, rad) or a callable t -> (q_ref, v_ref, a_ref).
         kp, kd: gains (1/s², 1/s), scalars or one per actuated joint.
         weight: cost weight (>= 0).
+        joints: names of the joints to hold (default: every actuated joint).
     """
 
-    def __init__(self, reference, kp=10.0, kd=None, weight: float = 1e-3, name: str = "posture"):
+    def __init__(self, reference, kp=10.0, kd=None, weight: float = 1e-3, joints=None, name: str = "posture"):
         self.name = name
+        self.joints = None if joints is None else list(joints)
         self.weight = check_weight(name, weight)
         self._reference_in = reference
         self.kp_in = check_gain(name, "kp", kp)
@@ -30,8 +32,21 @@ class PostureTask(Task):
     def bind(self, layout: Layout, state: RobotState) -> None:
         model = state.model
         self.model = model
-        self.dim = layout.na
         self._first = layout.nv - layout.na  # skip the floating base's 6 rows
+        if self.joints is None:
+            self._dofs = np.arange(self._first, layout.nv)
+        else:
+            dofs = []
+            for j in self.joints:
+                if not model.existJointName(j):
+                    known = [n for n in model.names[1:]]
+                    raise ValueError(f"{self.name}: unknown joint {j!r}; the model's joints are {known}")
+                jid = model.getJointId(j)
+                if model.joints[jid].nv != 1 or model.joints[jid].idx_v < self._first:
+                    raise ValueError(f"{self.name}: joint {j!r} is not a one-dof actuated joint")
+                dofs.append(model.joints[jid].idx_v)
+            self._dofs = np.array(dofs, dtype=int)
+        self.dim = len(self._dofs)
         ref = self._reference_in
         if not callable(ref):
             q = np.asarray(ref, dtype=float)
@@ -58,8 +73,7 @@ class PostureTask(Task):
 
     def fill(self, state: RobotState, tick: TickInput, A: np.ndarray, b: np.ndarray) -> None:
         q_ref, v_ref, a_ref = self.reference(tick.t)
-        s = self._first
-        err = pin.difference(self.model, state.q, q_ref)[s:]
-        for i in range(self.dim):
-            A[i, s + i] = 1.0
-        b[:] = np.asarray(a_ref)[s:] + self.kd * (np.asarray(v_ref)[s:] - state.v[s:]) + self.kp * err
+        d = self._dofs
+        err = pin.difference(self.model, state.q, q_ref)[d]
+        A[np.arange(self.dim), d] = 1.0
+        b[:] = np.asarray(a_ref)[d] + self.kd * (np.asarray(v_ref)[d] - state.v[d]) + self.kp * err

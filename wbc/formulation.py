@@ -9,8 +9,9 @@ Variables x = [q̈ (nv); τ (na); λ (nλ)].  With S the actuation selection (I 
                 [ 0   0    I ] x = 0                        (broken contacts: their λ rows instead)
                 l ≤ C x ≤ u                                  (friction, normal bounds, limits)
 
-In the solver's form: H = 2 Σ w AᵀA + 2ε I, g = −2 Σ w Aᵀb.  ε (``regularization``) keeps H
-positive definite for back ends that need it.
+In the solver's form: H = 2 Σ w AᵀA + 2ε I, g = −2 Σ w Aᵀb.  ε (``regularization``, default 0)
+biases the solution towards x = 0; proxsuite, OSQP, Clarabel and PIQP accept a semidefinite H, and the
+back ends that need a definite one (quadprog, DAQP) add their own tiny ε (see ``wbc.solvers``).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ class QPFormulation:
     """Owns the robot state, the layout and every row block; ``assemble`` fills them for one tick."""
 
     def __init__(self, model: pin.Model, tasks: Sequence[Task], contacts: Sequence[Contact] = (),
-                 constraints: Sequence[Constraint] = (), regularization: float = 1e-9):
+                 constraints: Sequence[Constraint] = (), regularization: float = 0.0):
         self.state = RobotState(model)
         nv = model.nv
         na = nv - 6 if self.state.floating_base else nv

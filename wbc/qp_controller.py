@@ -31,7 +31,7 @@ class QPController(Controller):
 
     def __init__(self, robot, tasks: Sequence[Task], contacts: Sequence[Contact] = (),
                  constraints: Sequence[Constraint] = (), solver: str | QPSolver = "proxsuite", dt: float = 1e-3,
-                 torque_limits=None, regularization: float = 1e-9, name: str = "qp"):
+                 torque_limits=None, regularization: float = 0.0, name: str = "qp"):
         model = robot if isinstance(robot, pin.Model) else robot.model
         if torque_limits is None:
             torque_limits = robot.torque_limits if hasattr(robot, "torque_limits") else model.effortLimit

@@ -85,7 +85,7 @@ class QpsolversSolver(QPSolver):
     """A qpsolvers back end, called afresh each tick (qpsolvers keeps no solver object)."""
 
     SETTINGS = {
-        "osqp": dict(eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=200000, verbose=False),
+        "osqp": dict(eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=200000, verbose=False, raise_error=False),
         "clarabel": dict(tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12, verbose=False),
         "piqp": dict(eps_abs=1e-10, eps_rel=1e-12, verbose=False),
         "proxqp": dict(eps_abs=1e-10, eps_rel=0.0),
@@ -101,13 +101,23 @@ class QpsolversSolver(QPSolver):
         self._qpsolvers = qpsolvers
         self.name = name
 
+    #: back ends that need a positive-definite Hessian get H + PD_EPSILON I
+    NEEDS_DEFINITE = ("quadprog", "daqp")
+    PD_EPSILON = 1e-10
+
     def solve(self, H, g, A, b, C, l, u) -> SolveOutput:
+        if self.name in self.NEEDS_DEFINITE:
+            H = H + self.PD_EPSILON * np.eye(H.shape[0])
         upper_rows = np.isfinite(u) & (u < BIG)
         lower_rows = np.isfinite(l) & (l > -BIG)
         G = np.vstack([C[upper_rows], -C[lower_rows]])
         h = np.concatenate([u[upper_rows], -l[lower_rows]])
-        problem = self._qpsolvers.Problem(H, g, G if G.size else None, h if G.size else None,
-                                          A if A.size else None, b if A.size else None)
+        if self.name not in self._qpsolvers.dense_solvers:  # sparse-only back ends take CSC matrices
+            from scipy import sparse
+
+            H, G, A = sparse.csc_matrix(H), sparse.csc_matrix(G), sparse.csc_matrix(A)
+        problem = self._qpsolvers.Problem(H, g, G if G.shape[0] else None, h if G.shape[0] else None,
+                                          A if A.shape[0] else None, b if A.shape[0] else None)
         start = time.perf_counter()
         try:
             sol = self._qpsolvers.solve_problem(problem, solver=self.name, **self.SETTINGS.get(self.name, {}))
@@ -119,9 +129,10 @@ class QpsolversSolver(QPSolver):
 
 
 def _iterations(extras) -> int:
+    """The iteration count a qpsolvers back end reports in its extras (-1 if none)."""
     for key in ("iter", "iterations", "iter_count"):
         if isinstance(extras, dict) and key in extras:
-            return int(extras[key])
+            return int(np.ravel(extras[key])[0])  # quadprog reports [iterations, constraint drops]
     info = extras.get("info") if isinstance(extras, dict) else None
     for attr in ("iter", "iterations"):
         if info is not None and hasattr(info, attr):
