@@ -86,7 +86,7 @@ class QpsolversSolver(QPSolver):
 
     SETTINGS = {
         "osqp": dict(eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=200000, verbose=False, raise_error=False),
-        "clarabel": dict(tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12, verbose=False),
+        "clarabel": dict(tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10, verbose=False),
         "piqp": dict(eps_abs=1e-10, eps_rel=1e-12, verbose=False),
         "proxqp": dict(eps_abs=1e-10, eps_rel=0.0),
         "daqp": {},
