@@ -11,12 +11,12 @@ import pinocchio as pin
 from robots.scene import Surface
 
 #: Contact softness used for every environment surface: a 2 ms time constant, critically damped, and an
-#: impedance of 0.9 to 0.95 over 1 mm of penetration.  An impedance closer to 1 (0.99) makes the 1 kHz
-#: closed loop chatter on and off the surface (measured: 1.2 % of ticks without contact, 0.9 N RMS force
-#: error on the wall scenario against 0.2 N with these values).  The simulation step must stay well below
-#: the time constant (0.2 ms for the planar arms).
+#: impedance of 0.8 to 0.9 over 1 mm of penetration.  A higher impedance makes the 1 kHz closed loop
+#: chatter on and off the surface at low forces (measured on the wall at 5 N with the sine 1.5 x faster:
+#: impedance 0.99-0.999: 0.9 N RMS force error; 0.9-0.95: 0.6 N and 1.3 % of ticks without contact;
+#: 0.8-0.9: 0.004 N and no loss of contact).  The simulation step must stay well below the time constant.
 SURFACE_SOLREF = (0.002, 1.0)
-SURFACE_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+SURFACE_SOLIMP = (0.8, 0.9, 0.001, 0.5, 2.0)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,11 @@ usually the tool radius), applied to the normal row only.  Inequality rows on λ
     |f_t| ≤ μ f_n (planar, two rows).
 When ``active`` is False the formulation replaces the rows by λ_c = 0 (the contact is broken) and these
 bounds are relaxed.
+
+A *sliding* contact (``sliding_mu`` > 0) models kinetic Coulomb friction on a surface the frame slides
+along: one force variable f_n (the normal force), one equality row along n, and a force on the robot of
+f_n (n − μ ŝ), ŝ = v_t / sqrt(‖v_t‖² + v_ε²) the smoothed direction of the tangential velocity v_t
+(v_ε = ``slip_velocity``, m/s).  Its dynamics column is then −J_linᵀ (n − μ ŝ) f_n instead of −J_cᵀ f_n.
 """
 
 from __future__ import annotations
@@ -45,7 +50,8 @@ class PointContact(Contact):
 
     def __init__(self, name: str, frame: str, basis, mu: float = 0.0, n_facets: int = 4, f_min: float = 0.0,
                  f_max: float = 1e4, bilateral: bool = False, surface: Surface | None = None, offset: float = 0.0,
-                 kp: float = 0.0, kd: float = 10.0, active: bool = True):
+                 kp: float = 0.0, kd: float = 10.0, active: bool = True, sliding_mu: float = 0.0,
+                 slip_velocity: float = 0.01):
         self.name = name
         self.frame = frame
         B = np.array(basis, dtype=float)
@@ -73,17 +79,29 @@ class PointContact(Contact):
         self.kp = float(check_gain(f"contact {name!r}", "kp", kp)[0])
         self.kd = float(check_gain(f"contact {name!r}", "kd", kd)[0])
         self.active = bool(active)
+        if not (np.isfinite(sliding_mu) and sliding_mu >= 0):
+            raise ValueError(f"contact {name!r}: sliding friction coefficient must be finite and >= 0, got {sliding_mu}")
+        if sliding_mu > 0 and B.shape[1] != 1:
+            raise ValueError(f"contact {name!r}: a sliding contact has the normal as its only basis column")
+        if not (np.isfinite(slip_velocity) and slip_velocity > 0):
+            raise ValueError(f"contact {name!r}: slip_velocity must be > 0 (m/s), got {slip_velocity}")
+        self.sliding_mu = float(sliding_mu)
+        self.slip_velocity = float(slip_velocity)
         self.n_in = 0 if self.bilateral else 1 + self._n_friction_rows()
         self._friction = self._friction_rows()
 
     @classmethod
     def on_surface(cls, name: str, frame: str, surface: Surface, plane: tuple[int, int] | None = None,
-                   mu: float | None = None, offset: float = 0.0, **kwargs) -> "PointContact":
+                   mu: float | None = None, offset: float = 0.0, sliding: bool = False,
+                   **kwargs) -> "PointContact":
         """A unilateral contact against ``surface``: frictionless if its mu is 0, planar if ``plane`` gives
-        the WORLD axes (e.g. (0, 2) for x-z) of a planar robot, otherwise 3-D."""
+        the WORLD axes (e.g. (0, 2) for x-z) of a planar robot, otherwise 3-D; with ``sliding`` a sliding
+        contact with kinetic friction mu (see the module docstring)."""
         mu = surface.mu if mu is None else mu
         R = surface.rotation
         n = R[:, 2]
+        if sliding:
+            return cls(name, frame, n.reshape(3, 1), surface=surface, offset=offset, sliding_mu=mu, **kwargs)
         if mu == 0:
             basis = n.reshape(3, 1)
         elif plane is not None:
@@ -124,6 +142,18 @@ class PointContact(Contact):
     def jacobian(self, state: RobotState) -> np.ndarray:
         """J_c = Bᵀ J_lin (dim x nv), the contact Jacobian in the contact basis."""
         return self.basis.T @ state.J[self._index][:3]
+
+    def force_jacobian(self, state: RobotState, Jc: np.ndarray) -> np.ndarray:
+        """The map from λ_c to joint torques, transposed (dim x nv): J_c, or for a sliding contact
+        (n − μ ŝ)ᵀ J_lin."""
+        if self.sliding_mu == 0.0:
+            return Jc
+        k = self._index
+        n = self.basis[:, 0]
+        v = state.velocity[k][:3]
+        v_t = v - n * (n @ v)
+        s_hat = v_t / np.sqrt(v_t @ v_t + self.slip_velocity ** 2)
+        return ((n - self.sliding_mu * s_hat) @ state.J[k][:3]).reshape(1, -1)
 
     def gap(self, state: RobotState) -> float:
         """Normal distance error (m): frame-to-surface distance minus ``offset`` (0 without a surface)."""

@@ -4,7 +4,8 @@ Variables x = [q̈ (nv); τ (na); λ (nλ)].  With S the actuation selection (I 
 [0 I] for a floating base) and J_c the stacked contact Jacobians:
 
     minimise    Σ_tasks w_i ‖A_i x − b_i‖² + ε ‖x‖²
-    subject to  [M  −Sᵀ  −J_cᵀ] x = −h                      (dynamics, nv rows)
+    subject to  [M  −Sᵀ  −J_fᵀ] x = −h                      (dynamics, nv rows; J_f = J_c but for
+                                                             sliding contacts, see tasks.PointContact)
                 [J_c  0    0 ] x = a* − J̇_c v               (active contacts, one row per force component)
                 [ 0   0    I ] x = 0                        (broken contacts: their λ rows instead)
                 l ≤ C x ≤ u                                  (friction, normal bounds, limits)
@@ -106,7 +107,7 @@ class QPFormulation:
             row_in += c.n_in
             if c.active:
                 self.A[rows, L.qdd] = Jc
-                self.A[:nv, force_cols] = -Jc.T
+                self.A[:nv, force_cols] = -c.force_jacobian(st, Jc).T
             else:
                 self.A[rows, force_cols] = np.eye(c.dim)
                 self.b[rows] = 0.0

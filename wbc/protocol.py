@@ -108,6 +108,10 @@ class Contact(ABC):
         """Write J_c (dim x nv) and the rhs a* − J̇_c v (dim) of the contact rows, and the inequality
         rows C λ_c in [lower, upper] (C: n_in x dim)."""
 
+    def force_jacobian(self, state: RobotState, Jc: np.ndarray) -> np.ndarray:
+        """J_f (dim x nv) with J_fᵀ λ_c the joint torques of the contact force: J_c unless overridden."""
+        return Jc
+
 
 class Constraint(ABC):
     """Inequality rows l ≤ C x ≤ u."""

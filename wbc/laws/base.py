@@ -1,0 +1,329 @@
+"""``HybridLaw``: what every closed-form hybrid motion/force law shares.
+
+A law is built from a ``wbc.HybridTask`` (the same description the QP is built from) and is a
+``wbc.Controller``: ``compute(q, v, t, measured)`` returns a ``ControlResult`` with
+  - ``tau``: the law's torque (N m), not clipped (the actuators clamp it);
+  - ``qdd``: the joint acceleration the law predicts under its (rigid) contact model; laws that do not
+    set it get the constrained forward dynamics of their torque (free dynamics without a contact);
+  - ``forces``: per contact, the force on the robot the law expects, in the contact basis (N); the tool
+    contact is frictionless, basis [n], so ``forces["tool"] = [λ_n]``.
+
+Each tick the base class computes, from one ``RobotState`` pass (M, h, frame Jacobians and drifts):
+
+  task coordinates y: rows ``task.task_rows`` of the LOCAL_WORLD_ALIGNED tool Jacobian, (x, z, θ_y) for a
+      planar arm, the full 6-D pose in 3-D.  When the robot has fewer joints than task rows (the planar 2R:
+      3 rows, 2 joints) the angular rows are dropped and y = (x, z): the laws then control the tool
+      position only (``dropped_rotation`` is True).
+  J (k x n), J̇v (k): task Jacobian and drift, ẏ = J v, ÿ = J q̈ + J̇ v.
+  S (k x k): the selection matrix n nᵀ on the linear rows (force-controlled direction, the surface
+      normal n); I − S = U_m U_mᵀ with U_m an orthonormal basis of the motion directions.
+  e, ė (k): tracking error (position, then orientation log error) and its rate, from
+      ``task.task_reference``; the motion command  ÿ_r = a_ref + K_d ė + K_p e  (K = kp / kp_rot per row).
+      Only its free part (I − S) ÿ_r is used; the motion rows are J_m = U_mᵀ J, b_m = U_mᵀ (ÿ_r − J̇v).
+  J_c (m x n), b_c (m): the stacked contact rows J_c q̈ = b_c of the contacts, b_c = a* − J̇_c v exactly
+      as the QP's contact rows (a* = −contact_kd J_c v; 0 for a rigid contact at rest on the surface).
+  λ_cmd (m): per contact, the force reference on the robot, plus the PI term
+      K_p^f (λ_d − λ_meas) + K_i^f ∫(λ_d − λ_meas) dt when ``task.force_kp`` or ``force_ki`` > 0 and a
+      measurement of that contact is given (the measured WORLD force on the robot, projected on the
+      contact basis: the normal force is measured · n); the integral is clamped to ±``integral_limit``.
+  q̈_post (n): posture command K_p^q (q_post ⊖ q) − 2 √K_p^q v, for the null space of redundant arms.
+
+Sign conventions: λ is the force of the environment on the robot; M q̈ + h = τ + J_cᵀ λ.  In task
+coordinates the force the robot applies on the surface is F = −n λ_n.
+
+Refusals (``ValueError`` at construction, naming the reason): floating-base models; a planar robot with a
+surface normal out of its plane; laws of the projector family without a contact (P = I − J_c⁺J_c needs
+one); laws of the selection-matrix family with a contact that is not the tool's frictionless normal
+contact, or with more than one contact (S lives in the tool's task frame); force-controlling laws with a
+contact that has no force reference.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg as sla
+
+from wbc.controller import ControlResult, Controller, Status
+from wbc.hybrid import HybridTask
+from wbc.laws.projector import ContactProjection, SingularLaw, constrained_forward_dynamics, contact_projection
+from wbc.protocol import Layout, TickInput
+from wbc.reference import as_force_reference
+from wbc.state import RobotState
+
+TOOL_CONTACT = "tool"
+
+
+@dataclass
+class TickData:
+    """Everything a law reads in one tick (see the module docstring for the symbols)."""
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    M: np.ndarray
+    h: np.ndarray
+    J: np.ndarray  # k x n
+    Jdv: np.ndarray  # k
+    ydot: np.ndarray  # k
+    e: np.ndarray  # k
+    edot: np.ndarray  # k
+    a_ref: np.ndarray  # k
+    ydd_r: np.ndarray  # k, a_ref + K_d ė + K_p e
+    S: np.ndarray  # k x k
+    Um: np.ndarray  # k x k_m
+    n_task: np.ndarray  # k, the surface normal in task coordinates (zeros in free space)
+    Jc: np.ndarray  # m x n
+    b_c: np.ndarray  # m
+    lam_cmd: np.ndarray  # m
+    qdd_post: np.ndarray  # n
+    _proj: ContactProjection | None = None
+
+    @property
+    def Jm(self) -> np.ndarray:
+        """Motion rows U_mᵀ J."""
+        return self.Um.T @ self.J
+
+    @property
+    def bm(self) -> np.ndarray:
+        """Right-hand side of the motion rows: U_mᵀ (ÿ_r − J̇v)."""
+        return self.Um.T @ (self.ydd_r - self.Jdv)
+
+    @property
+    def proj(self) -> ContactProjection:
+        """The contact projection (P, J_c⁺, c = J_c⁺ b_c, QR of J_cᵀ), computed on first use."""
+        if self._proj is None:
+            self._proj = contact_projection(self.Jc, self.b_c)
+        return self._proj
+
+    def M_solve(self, B: np.ndarray) -> np.ndarray:
+        """M⁻¹ B by Cholesky."""
+        return sla.cho_solve(sla.cho_factor(self.M), B)
+
+
+class HybridLaw(Controller):
+    """Base class of the closed-form laws (see the module docstring).
+
+    Args:
+        task: the hybrid task.
+        dt: control period (s), for the force integrator.
+        contacts: the contacts the law models (``tasks.PointContact``); default: the task's tool contact on
+            its surface, modelled frictionless (basis [n]; friction is a disturbance to every law here), or
+            none in free space.  ``contacts=()`` with a surface gives a selection-matrix law that uses the
+            surface only to define S (a virtual constraint, e.g. the kinematic-stability study).
+        force_references: force references (contact basis, N) for contacts other than the tool's.
+        integral_limit: clamp of the force integral (N s).
+    """
+
+    name = "hybrid_law"
+    requires_contact = False  # projector family: True
+    selection_family = False  # selection-matrix family: True
+    controls_force = False  # the law applies a commanded contact force
+
+    def __init__(self, task: HybridTask, dt: float = 1e-3, contacts: Sequence | None = None,
+                 force_references: Mapping | None = None, integral_limit: float = 50.0):
+        if not isinstance(task, HybridTask):
+            raise ValueError(f"{self.name}: expected a wbc.HybridTask, got {type(task).__name__}")
+        robot = task.robot
+        super().__init__(robot.model, robot.torque_limits)
+        if self.na != self.nv:
+            raise ValueError(f"{self.name}: the closed-form laws are written for fixed-base arms (nv = na)")
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"{self.name}: control period dt must be > 0 (s), got {dt}")
+        self.task, self.robot, self.dt = task, robot, float(dt)
+        self.integral_limit = float(integral_limit)
+        self.state = RobotState(robot.model)
+        self._tool = self.state.register_frame(task.tool_frame)
+
+        rows6 = np.asarray(task.task_rows)
+        self.dropped_rotation = False
+        if task.planar and len(rows6) > self.nv:
+            rows6 = rows6[rows6 < 3]
+            self.dropped_rotation = True
+        self.rows6 = rows6
+        self.k = len(rows6)
+        self._ref_idx = np.array([list(task.task_rows).index(r) for r in rows6])
+        n = task.normal
+        if task.surface is not None and task.planar:
+            out = 3 - sum(robot.plane)
+            if abs(n[out]) > 1e-9:
+                raise ValueError(f"{self.name}: the surface normal {n} leaves the motion plane of planar robot "
+                                 f"{robot.name!r}; a planar law cannot express that contact")
+        n6 = np.concatenate([n, np.zeros(3)])
+        self.n_task = n6[rows6]
+        S6 = np.zeros((6, 6))
+        S6[:3, :3] = np.outer(n, n)
+        self.S = S6[np.ix_(rows6, rows6)]
+        w, V = np.linalg.eigh(np.eye(self.k) - self.S)
+        self.Um = V[:, w > 0.5]
+        self.Kp = np.array([task.kp] * 3 + [task.kp_rot] * 3)[rows6]
+        self.Kd = np.array([task.kd] * 3 + [task.kd_rot] * 3)[rows6]
+        self.posture_kp = float(task.posture_kp)
+        self.posture_kd = 2.0 * np.sqrt(self.posture_kp)
+
+        if contacts is None:
+            contacts = [] if task.surface is None else [task.contact(mu=0.0)]
+        self.contacts = list(contacts)
+        names = [c.name for c in self.contacts]
+        if len(set(names)) != len(names):
+            raise ValueError(f"{self.name}: contact names must be unique, got {names}")
+        layout = Layout(nv=self.nv, na=self.na)
+        for c in self.contacts:
+            c.bind(layout, self.state)
+        self.m = sum(c.dim for c in self.contacts)
+        if self.requires_contact and not self.contacts:
+            raise ValueError(f"{self.name}: this law is built on the contact projector P = I − J_c⁺J_c and needs a "
+                             "contact; it cannot express free-space motion (give the task a surface)")
+        if self.m > self.nv:
+            raise ValueError(f"{self.name}: {self.m} contact rows on {self.nv} joints over-constrain the arm")
+        if self.selection_family:
+            self._check_selection_contacts()
+        self._refs = {}
+        for c in self.contacts:
+            if force_references is not None and c.name in force_references:
+                self._refs[c.name] = as_force_reference(force_references[c.name], c.dim, f"{self.name}: force of {c.name!r}")
+            elif c.name == TOOL_CONTACT and task.surface is not None:
+                if c.dim == 1:
+                    self._refs[c.name] = task.normal_force
+                else:
+                    self._refs[c.name] = (lambda d: lambda t: np.concatenate([np.zeros(d - 1), task.normal_force(t)]))(c.dim)
+            elif self.controls_force:
+                raise ValueError(f"{self.name}: contact {c.name!r} has no force reference; this law commands every "
+                                 "contact force, pass force_references={name: reference}")
+            else:
+                self._refs[c.name] = (lambda d: lambda t: np.zeros(d))(c.dim)
+        self.integral = {c.name: np.zeros(c.dim) for c in self.contacts}
+        self._inertia_scale = None
+
+    # ------------------------------------------------------------------ construction helpers
+    def _check_selection_contacts(self) -> None:
+        if self.task.surface is None and self.contacts:
+            raise ValueError(f"{self.name}: a selection-matrix law needs the task's surface to define S")
+        if len(self.contacts) > 1:
+            raise ValueError(f"{self.name}: the selection matrix S describes one contact at the end effector; it "
+                             f"cannot express {len(self.contacts)} contacts ({[c.name for c in self.contacts]})")
+        for c in self.contacts:
+            if c.frame != self.task.tool_frame:
+                raise ValueError(f"{self.name}: contact {c.name!r} is at frame {c.frame!r}, not at the tool frame "
+                                 f"{self.task.tool_frame!r}; the selection matrix cannot express a contact away from "
+                                 "the end effector")
+            if c.dim != 1 or not np.allclose(c.basis[:, 0], self.task.normal, atol=1e-9):
+                raise ValueError(f"{self.name}: contact {c.name!r} must be the frictionless normal contact of the task "
+                                 "surface (basis [n]); S selects the normal direction only")
+
+    def inertia_scale(self) -> float:
+        """A scalar inertia (kg m²): the mean diagonal of M at the task posture.  The kinematic laws
+        (Raibert–Craig, Fisher–Mujtaba, West–Asada) multiply their task-space gains by it to get
+        joint-space torque gains (N m/rad)."""
+        if self._inertia_scale is None:
+            data = self.model.createData()
+            M = pin.crba(self.model, data, np.asarray(self.task.posture, float))
+            self._inertia_scale = float(np.mean(np.diag(M)))
+        return self._inertia_scale
+
+    def reset(self) -> None:
+        for v in self.integral.values():
+            v[:] = 0.0
+
+    # ------------------------------------------------------------------ per tick
+    def tick_data(self, q: np.ndarray, v: np.ndarray, t: float, measured: Mapping[str, np.ndarray]) -> TickData:
+        """Update the state at (q, v) and compute the tick's quantities (advances the force integrators)."""
+        st = self.state
+        st.update(q, v)
+        return self._tick_from_state(t, measured)
+
+    def _tick_from_state(self, t: float, measured: Mapping[str, np.ndarray]) -> TickData:
+        st, k = self.state, self._tool
+        rows = self.rows6
+        J = st.J[k][rows].copy()
+        Jdv = st.drift[k][rows].copy()
+        ydot = J @ st.v
+        e, v_ref, a_ref = self.task.task_reference(t, st.placement[k])
+        idx = self._ref_idx
+        e, v_ref, a_ref = np.asarray(e)[idx], np.asarray(v_ref)[idx], np.asarray(a_ref)[idx]
+        edot = v_ref - ydot
+        ydd_r = a_ref + self.Kd * edot + self.Kp * e
+        m, nv = self.m, self.nv
+        Jc = np.zeros((m, nv))
+        b_c = np.zeros(m)
+        lam_cmd = np.zeros(m)
+        tick = TickInput(t=t, measured=measured, dt=self.dt)
+        o = 0
+        for c in self.contacts:
+            sl = slice(o, o + c.dim)
+            C = np.zeros((c.n_in, c.dim))
+            c.fill(st, tick, Jc[sl], b_c[sl], C, np.zeros(c.n_in), np.zeros(c.n_in))
+            lam_cmd[sl] = self._commanded_force(c, t, measured)
+            o += c.dim
+        err_q = pin.difference(self.model, st.q, np.asarray(self.task.posture, float))
+        qdd_post = self.posture_kp * err_q - self.posture_kd * st.v
+        return TickData(t=t, q=st.q.copy(), v=st.v.copy(), M=st.M.copy(), h=st.h.copy(), J=J, Jdv=Jdv, ydot=ydot,
+                        e=e, edot=edot, a_ref=a_ref, ydd_r=ydd_r, S=self.S, Um=self.Um, n_task=self.n_task,
+                        Jc=Jc, b_c=b_c, lam_cmd=lam_cmd, qdd_post=qdd_post)
+
+    def _commanded_force(self, c, t: float, measured: Mapping[str, np.ndarray]) -> np.ndarray:
+        ref = np.atleast_1d(np.asarray(self._refs[c.name](t), dtype=float))
+        task = self.task
+        meas = measured.get(c.name)
+        if meas is None or (task.force_kp == 0.0 and task.force_ki == 0.0):
+            return ref
+        err = ref - c.basis.T @ np.asarray(meas, dtype=float)
+        self.integral[c.name] = np.clip(self.integral[c.name] + err * self.dt, -self.integral_limit, self.integral_limit)
+        return ref + task.force_kp * err + task.force_ki * self.integral[c.name]
+
+    def force_command_task(self, d: TickData) -> np.ndarray:
+        """F (k): the force the robot is to apply on the surface in task coordinates, −n λ_cmd (S laws)."""
+        if not self.contacts:
+            return np.zeros(self.k)
+        return -self.n_task * d.lam_cmd[0]
+
+    def law(self, d: TickData):
+        """The law proper: returns (τ, q̈ or None, λ or None)."""
+        raise NotImplementedError
+
+    def _compute(self, q: np.ndarray, v: np.ndarray, t: float, measured: Mapping[str, np.ndarray]) -> ControlResult:
+        status, message = Status.OK, ""
+        clean = {}
+        for key, value in measured.items():
+            arr = np.asarray(value, dtype=float)
+            if arr.shape == (3,) and np.all(np.isfinite(arr)):
+                clean[key] = arr
+            else:
+                status, message = Status.NONFINITE_MEASUREMENT, f"measured force of {key!r} ignored: {value}"
+        t0 = time.perf_counter()
+        self.state.update(q, v)
+        t1 = time.perf_counter()
+        d = self._tick_from_state(t, clean)
+        t2 = time.perf_counter()
+        if not (np.all(np.isfinite(d.ydd_r)) and np.all(np.isfinite(d.lam_cmd)) and np.all(np.isfinite(d.qdd_post))):
+            return self.safe_result(q, v, Status.NONFINITE_REFERENCE, "a motion, force or posture reference is not finite")
+        try:
+            tau, qdd, lam = self.law(d)
+            if qdd is None or lam is None:
+                qdd_p, lam_p = constrained_forward_dynamics(d.M, d.h, tau, d.Jc, d.b_c)
+                qdd = qdd_p if qdd is None else qdd
+                lam = lam_p if lam is None else lam
+        except (np.linalg.LinAlgError, SingularLaw) as exc:
+            return self.safe_result(q, v, Status.LAW_FAILED, f"{type(exc).__name__}: {exc}")
+        t3 = time.perf_counter()
+        forces, o = {}, 0
+        for c in self.contacts:
+            forces[c.name] = np.asarray(lam[o:o + c.dim], dtype=float).copy()
+            o += c.dim
+        return ControlResult(tau=np.asarray(tau, dtype=float), qdd=np.asarray(qdd, dtype=float), forces=forces,
+                             status=status, message=message, iterations=0,
+                             timings={"update": t1 - t0, "assembly": t2 - t1, "solve": t3 - t2})
+
+    def evaluate(self, q, v, t: float = 0.0, measured: Mapping[str, np.ndarray] | None = None):
+        """(τ, q̈, λ, TickData) at one state without the never-raise wrapper (for tests and analysis)."""
+        d = self.tick_data(np.asarray(q, float), np.asarray(v, float), float(t), measured or {})
+        tau, qdd, lam = self.law(d)
+        if qdd is None or lam is None:
+            qdd_p, lam_p = constrained_forward_dynamics(d.M, d.h, tau, d.Jc, d.b_c)
+            qdd = qdd_p if qdd is None else qdd
+            lam = lam_p if lam is None else lam
+        return np.asarray(tau, float), np.asarray(qdd, float), np.asarray(lam, float), d

@@ -1,0 +1,41 @@
+"""QR-decomposition inverse dynamics: Mistry, Buchli & Schaal 2010, "Inverse dynamics control of floating
+base systems using orthogonal decomposition" (ICRA), and Righetti et al. 2011 (IROS), "Inverse dynamics
+control of floating-base robots with external constraints: a unified view".
+
+J_cᵀ = Q [R; 0], Q = [Q_c Q_u] orthogonal, R (m x m) upper triangular.  Premultiplying the dynamics
+M q̈ + h = Sᵀτ + J_cᵀλ by Qᵀ splits it into
+
+    Q_cᵀ (M q̈ + h) = Q_cᵀ Sᵀ τ + R λ,       Q_uᵀ (M q̈ + h) = Q_uᵀ Sᵀ τ,
+
+so the second block eliminates λ.  The minimum-norm torque that realises a constraint-consistent q̈_d
+(the reference acceleration of ``wbc.laws.projected``) is
+
+    τ = (Q_uᵀ Sᵀ)⁺ Q_uᵀ (M q̈_d + h),      λ = R⁻¹ Q_cᵀ (M q̈_d + h − Sᵀ τ).
+
+For a fixed base (S = I) (Q_uᵀ)⁺ = Q_u, Q_u Q_uᵀ = P and this is Aghili's P(M q̈_d + h); computed here
+through the QR factors, independently of ``wbc.laws.aghili``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from wbc.laws.projected import ProjectedLaw
+from wbc.laws.projector import pinv
+
+
+class QRInverseDynamics(ProjectedLaw):
+    """Orthogonal-decomposition (QR) inverse dynamics: minimum-norm torque, λ eliminated."""
+
+    name = "qr_id"
+
+    def law(self, d):
+        pr = d.proj
+        qdd_d = self.reference_acceleration(d)
+        w = d.M @ qdd_d + d.h
+        Sa = np.eye(self.nv)  # actuation selection (identity: fixed base)
+        QuT_St = pr.Qu.T @ Sa.T
+        tau = pinv(QuT_St) @ (pr.Qu.T @ w)
+        lam = sla.solve_triangular(pr.R, pr.Qc.T @ (w - Sa.T @ tau), lower=False)
+        return tau, qdd_d, lam

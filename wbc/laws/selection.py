@@ -1,0 +1,61 @@
+"""The kinematic selection-matrix laws' common form (Raibert–Craig 1981, Fisher–Mujtaba 1991).
+
+Both map the task-space motion error into joint space through an *error map* A (n x k) that keeps only
+the motion directions (I − S), servo the result with joint-space PD gains, and add the force through
+Jᵀ S (review eq. 11, 13-14):
+
+    τ = h + M A (a_ref − J̇v) + μ̄ A (K_p e + K_d ė) + τ_null + Jᵀ S F,      F = −n λ_cmd
+
+  - h: gravity, Coriolis and centrifugal compensation;
+  - M A (a_ref − J̇v): the acceleration feed-forward (``feedforward=True``); it is zero at rest with a
+    constant reference, so it does not enter the An–Hollerbach linearisation;
+  - μ̄ A (K_p e + K_d ė): the position loop, with joint-space gains μ̄ K_p (N m/rad) and μ̄ K_d; μ̄ (kg m²) is a
+    scalar inertia (``inertia``; default the mean diagonal of M at the posture), so that with scalar task
+    gains the joint gains are the scalars k_p = μ̄ kp, k_v = μ̄ kd of An & Hollerbach 1987;
+  - F (task coordinates): the force the robot applies on the surface, the reference plus the PI term.
+
+Linearised about rest in free space (gravity compensated, zero force reference):
+
+    M δq̈ + k_v G δq̇ + k_p G δq = 0,      G = A J.
+
+See ``wbc.laws.stability`` for the analysis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.laws.base import HybridLaw, TickData
+
+
+class KinematicSelectionLaw(HybridLaw):
+    """Base of the kinematic S laws: subclasses give ``error_map(d)`` (A, n x k) and ``null_space(d)``."""
+
+    selection_family = True
+    controls_force = True
+
+    def __init__(self, task, dt: float = 1e-3, contacts=None, force_references=None, inertia: float | None = None,
+                 feedforward: bool = True, **kwargs):
+        super().__init__(task, dt=dt, contacts=contacts, force_references=force_references, **kwargs)
+        self.inertia = self.inertia_scale() if inertia is None else float(inertia)
+        if not (np.isfinite(self.inertia) and self.inertia > 0):
+            raise ValueError(f"{self.name}: the joint-gain inertia must be > 0 (kg m²), got {inertia}")
+        self.feedforward = bool(feedforward)
+
+    def error_map(self, d: TickData) -> np.ndarray:
+        raise NotImplementedError
+
+    def null_space(self, d: TickData) -> np.ndarray | None:
+        """Joint-space torque added for redundant arms (None: none)."""
+        return None
+
+    def law(self, d: TickData):
+        A = self.error_map(d)
+        tau = d.h + self.inertia * (A @ (self.Kp * d.e + self.Kd * d.edot))
+        if self.feedforward:
+            tau = tau + d.M @ (A @ (d.a_ref - d.Jdv))
+        null = self.null_space(d)
+        if null is not None:
+            tau = tau + null
+        tau = tau + d.J.T @ (d.S @ self.force_command_task(d))
+        return tau, None, None

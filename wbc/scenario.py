@@ -1,0 +1,225 @@
+"""A contact scenario as data: robot, surface, start, motion and force profiles, and the variants the
+comparison suite runs (paired references for decoupling, motion-only profile, model uncertainty, force
+sensor or not).  The scripts in ``scenarios/`` configure one and call :func:`main`.
+
+Metrics (computed from MuJoCo's data in the log, after ``settle`` seconds):
+  force_rms_N      RMS of MuJoCo's normal contact force minus its reference (N);
+  motion_rms_m     RMS of the tool centre's distance to its reference, tangential part only (m);
+  effort_Nm2s      ∫ ‖τ‖² dt of the applied torques;  peak_torque_Nm  max |τ_i| commanded;
+  torque_violation fraction of ticks with a commanded |τ_i| beyond its limit (MuJoCo clamps it);
+  cone_violation   fraction of ticks with MuJoCo's contact force outside ‖f_t‖ ≤ μ f_n (+1 % slack);
+  contact_loss     fraction of ticks without contact;  failed_ticks  ticks on the safe torque.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+import robots
+from robots.robot import Robot
+from robots.scene import Surface
+from wbc import metrics
+from wbc.experiment import (all_controller_names, format_table, make_controller, per_controller_path, plot_runs,
+                            progress, run_each, scenario_parser, selected_controllers, write_json)
+from wbc.hybrid import HybridTask
+from wbc.ik import solve_ik
+from wbc.log import RunLog
+from wbc.simulation import run
+from wbc.uncertainty import add_payload, alternating_factors, believed_robot, scale_link_masses
+
+UNCERTAINTIES = ("none", "masses", "payload", "surface")
+MASS_SPREAD = 0.2  # ±20 % link masses
+PAYLOAD_KG = 0.5  # unknown point mass at the tool
+SURFACE_ERROR_M = 0.005  # the real surface is 5 mm farther than the controller believes
+FORCE_KP, FORCE_KI = 0.5, 20.0  # PI on the measured force when the force sensor is used
+
+
+@dataclass(frozen=True)
+class Variant:
+    """What one run changes with respect to the nominal one."""
+
+    force_offset: float = 0.0  # N added to the force profile (decoupling: force changed only)
+    motion_rate: float = 1.0  # factor on the motion's frequency (decoupling: motion changed only)
+    motion_only: bool = False  # the motion-only profile: the smallest force that keeps the contact
+    uncertainty: str = "none"
+    force_feedback: bool = False
+
+
+@dataclass
+class ContactScenario:
+    """A tool sliding on one surface while pressing on it.
+
+    ``motion(centre, rate)`` gives the tool-centre motion reference; ``force(duration)`` the normal-force
+    profile (N); ``surface(offset)`` the surface moved ``offset`` metres against its normal.
+    """
+
+    name: str
+    description: str
+    robot_name: str
+    surface: Callable[[float], Surface]
+    contact_point: np.ndarray  # on the surface (m)
+    orientation: np.ndarray  # of the tool frame (WORLD)
+    ik_guess: np.ndarray
+    motion: Callable[[np.ndarray, float], Callable]
+    force: Callable[[float], Callable]
+    ik_rows: tuple[int, ...] | None = None
+    settle: float = 0.5
+    duration: float = 5.0
+    motion_only_force: float = 2.0  # N (1 N chatters off the wall 1.6 % of the time on the wall scenario)
+    gains: dict = field(default_factory=dict)
+    robot_params: dict = field(default_factory=dict)
+
+    # -- building --------------------------------------------------------------------------------------
+    def build(self, variant: Variant = Variant(), duration: float | None = None):
+        """(simulated robot, hybrid task the controller is built from, start configuration)."""
+        duration = self.duration if duration is None else duration
+        believed_surface = self.surface(0.0)
+        true_offset = SURFACE_ERROR_M if variant.uncertainty == "surface" else 0.0
+        sim_robot = robots.load(self.robot_name, surfaces=(self.surface(true_offset),), **self.robot_params)
+        belief = sim_robot
+        if variant.uncertainty == "surface":
+            belief = believed_robot(sim_robot, surfaces=(believed_surface,))
+        elif variant.uncertainty == "masses":
+            factors = alternating_factors(sim_robot.model.njoints - 1, MASS_SPREAD)
+            belief = believed_robot(sim_robot, model=scale_link_masses(sim_robot.model, factors))
+        elif variant.uncertainty == "payload":  # a point mass at the tool, in MuJoCo only
+            mj = sim_robot.mj_model
+            site = mj.site(sim_robot.tool_frame)
+            body = mj.body(int(site.bodyid[0])).name
+            sim_robot = dataclasses.replace(sim_robot, mj_model=add_payload(mj, body, site.pos, PAYLOAD_KG))
+        elif variant.uncertainty != "none":
+            raise ValueError(f"unknown uncertainty {variant.uncertainty!r}; choose from {UNCERTAINTIES}")
+        n = np.asarray(believed_surface.normal)
+        centre = np.asarray(self.contact_point) + n * sim_robot.tool_radius
+        q0 = solve_ik(sim_robot.model, sim_robot.tool_frame, centre, self.orientation, q_init=self.ik_guess,
+                      rows=list(self.ik_rows) if self.ik_rows is not None else None)
+        base_force = self.force(duration)
+        if variant.motion_only:
+            force = lambda t: np.array([self.motion_only_force])  # noqa: E731
+        else:
+            force = lambda t: np.atleast_1d(base_force(t)) + variant.force_offset  # noqa: E731
+        gains = dict(self.gains)
+        if variant.force_feedback:
+            gains.update(force_kp=FORCE_KP, force_ki=FORCE_KI)
+        task = HybridTask(robot=belief, surface=believed_surface, motion=self.motion(centre, variant.motion_rate),
+                          orientation=self.orientation, normal_force=force, posture=q0, **gains)
+        return sim_robot, task, q0
+
+    # -- running ---------------------------------------------------------------------------------------
+    def simulate(self, controller: str, variant: Variant = Variant(), duration: float | None = None,
+                 solver: str = "proxsuite", on_tick=None) -> tuple[dict, RunLog]:
+        duration = self.duration if duration is None else duration
+        sim_robot, task, q0 = self.build(variant, duration)
+        ctrl = make_controller(controller, task, solver=solver)
+        log = run(ctrl, sim_robot, duration, q0, contacts={"tool": "tool_tip"}, on_tick=on_tick,
+                  force_feedback=variant.force_feedback,
+                  references={"force": task.normal_force, "position": lambda t: task.motion(t)[0]})
+        return self.evaluate(log, task, sim_robot), log
+
+    def evaluate(self, log: RunLog, task: HybridTask, robot: Robot) -> dict:
+        m = log.t >= self.settle
+        n = task.normal
+        fn = metrics.normal_force(log, "tool", n)
+        err = log.tool - log.references["position"]
+        tangential = err - np.outer(err @ n, n)
+        mu = robot.surfaces[0].mu
+        return {
+            "force_rms_N": metrics.rms(fn[m] - log.references["force"][m, 0]),
+            "motion_rms_m": float(np.sqrt(np.mean(np.sum(tangential[m] ** 2, axis=1)))),
+            "effort_Nm2s": metrics.effort(log, m),
+            "peak_torque_Nm": metrics.peak_torque(log, m),
+            "torque_violation": metrics.torque_limit_violation(log, robot.torque_limits, m),
+            "cone_violation": (metrics.friction_cone_violation(log, "tool", n, 1.01 * mu, m) if mu > 0 else 0.0),
+            "contact_loss": metrics.contact_loss(log, "tool", m),
+            "failed_ticks": metrics.failure_ticks(log),
+            "mean_tick_us": float(np.mean(log.total_time) * 1e6),
+        }
+
+    def coupling(self, controller: str, duration: float | None = None, solver: str = "proxsuite",
+                 base: Variant = Variant(), nominal: RunLog | None = None) -> dict:
+        """The review's decoupling test: change only the force reference (+5 N), then only the motion
+        (1.5 x faster); report how far the trajectory and the force move (RMS after the settle)."""
+        if nominal is None:
+            _, nominal = self.simulate(controller, base, duration, solver)
+        _, force_changed = self.simulate(controller, dataclasses.replace(base, force_offset=5.0), duration, solver)
+        _, motion_changed = self.simulate(controller, dataclasses.replace(base, motion_rate=1.5), duration, solver)
+        m = nominal.t >= self.settle
+        n = np.asarray(self.surface(0.0).normal)
+        f_a = metrics.normal_force(nominal, "tool", n)
+        f_c = metrics.normal_force(motion_changed, "tool", n)
+        dp = nominal.tool - force_changed.tool
+        dp_t = dp - np.outer(dp @ n, n)
+        return {"coupling_force_to_motion_m": float(np.sqrt(np.mean(np.sum(dp_t[m] ** 2, axis=1)))),
+                "coupling_motion_to_force_N": metrics.rms(f_a[m] - f_c[m])}
+
+
+COLUMNS = ("force_rms_N", "motion_rms_m", "effort_Nm2s", "peak_torque_Nm", "torque_violation", "cone_violation",
+           "contact_loss", "failed_ticks", "mean_tick_us")
+COUPLING_COLUMNS = ("coupling_force_to_motion_m", "coupling_motion_to_force_N")
+
+
+def add_variant_flags(parser) -> None:
+    parser.add_argument("--profile", choices=("nominal", "motion_only"), default="nominal",
+                        help="motion_only: motion references with the smallest force that keeps the contact")
+    parser.add_argument("--uncertainty", choices=UNCERTAINTIES, default="none",
+                        help="masses: ±20 %% link masses in the controller's model; payload: 0.5 kg unknown "
+                             "at the tool; surface: the real surface 5 mm farther than believed")
+    parser.add_argument("--force-feedback", action="store_true",
+                        help="close PI force loops on MuJoCo's measured contact force (default: feed-forward)")
+    parser.add_argument("--coupling", action="store_true",
+                        help="also run the paired decoupling tests (force changed only, motion changed only)")
+
+
+def variant_from(args) -> Variant:
+    return Variant(motion_only=args.profile == "motion_only", uncertainty=args.uncertainty,
+                   force_feedback=args.force_feedback)
+
+
+def main(scenario: ContactScenario, argv=None) -> dict:
+    """The command line of a contact scenario (see ``wbc.experiment.scenario_parser``)."""
+    parser = scenario_parser(scenario.description, duration=scenario.duration)
+    add_variant_flags(parser)
+    args = parser.parse_args(argv)
+    if args.list:
+        print("\n".join(all_controller_names()))
+        return {}
+    names = selected_controllers(args.controller)
+    variant = variant_from(args)
+
+    def one(name):
+        result, log = scenario.simulate(name, variant, args.duration, args.solver)
+        if args.coupling:
+            progress("    decoupling pair ...")
+            result.update(scenario.coupling(name, args.duration, args.solver, variant, nominal=log))
+        return result, log
+
+    results, logs = run_each(names, one)
+    columns = COLUMNS + (COUPLING_COLUMNS if args.coupling else ())
+    title = (f"{scenario.name}: {args.duration:g} s, profile {args.profile}, uncertainty {args.uncertainty}, "
+             f"force {'feedback' if args.force_feedback else 'feed-forward'} (metrics after {scenario.settle} s)")
+    print(format_table(title, {k: v for k, v in results.items() if "refused" not in v}, columns))
+    for name, r in results.items():
+        if "refused" in r:
+            print(f"{name}: refused: {r['refused']}")
+    if args.json:
+        write_json(args.json, results)
+    if args.log:
+        for name, log in logs.items():
+            log.save(per_controller_path(args.log, name, len(logs) > 1))
+    if args.plot and logs:
+        plot_scenario(scenario, logs, args.plot)
+    return results
+
+
+def plot_scenario(scenario: ContactScenario, logs: dict[str, RunLog], path: str) -> None:
+    """Force vs reference, tangential motion vs reference (first tangent), and torque norms."""
+    surface = scenario.surface(0.0)
+    n, t1 = np.asarray(surface.normal), surface.rotation[:, 0]
+    plot_runs(path, logs, scenario.name,
+              force=lambda lg: (metrics.normal_force(lg, "tool", n), lg.references["force"][:, 0]),
+              motion=lambda lg: (lg.tool @ t1, lg.references["position"] @ t1),
+              motion_label="tool along the surface tangent (m)")
