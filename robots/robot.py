@@ -83,7 +83,9 @@ def add_surfaces(spec: mujoco.MjSpec, surfaces: tuple[Surface, ...]) -> None:
         g.size = [s.half_extent[0], s.half_extent[1], 0.5 * s.thickness]
         g.pos = center
         g.quat = quat
-        g.condim = 1 if s.mu == 0 else 3
+        # Normal forces only: friction is applied by wbc.simulation as kinetic Coulomb friction (MuJoCo's own
+        # soft friction makes a tool that is driven along a surface hop off it, see wbc/simulation.py).
+        g.condim = 1
         g.friction = [s.mu, 0.005, 0.0001]
         g.solref = list(SURFACE_SOLREF)
         g.solimp = list(SURFACE_SOLIMP)

@@ -17,18 +17,12 @@ from __future__ import annotations
 import numpy as np
 
 import robots
-from wbc.reference import sine_motion, step_profile
+from wbc.reference import alternating_steps, sine_motion
 from wbc.scenario import ContactScenario, main as scenario_main
 
 WALL_X = 1.8  # m
 AMPLITUDE, FREQUENCY = 0.1, 0.5  # m, Hz
 FORCE_LOW, FORCE_HIGH, FORCE_PERIOD = 5.0, 15.0, 2.5  # N, N, s
-
-
-def force_profile(duration: float):
-    """Normal force on the robot (N): FORCE_LOW, FORCE_HIGH, ... switching every FORCE_PERIOD / 2."""
-    times = np.arange(0.0, duration + FORCE_PERIOD, FORCE_PERIOD / 2)
-    return step_profile(times, [FORCE_LOW if i % 2 == 0 else FORCE_HIGH for i in range(len(times))])
 
 
 SCENARIO = ContactScenario(
@@ -41,7 +35,7 @@ SCENARIO = ContactScenario(
     ik_guess=np.array([0.8, -2.3, 1.5]),
     ik_rows=(0, 2, 4),
     motion=lambda centre, rate: sine_motion(centre, [0, 0, 1], AMPLITUDE, FREQUENCY * rate),
-    force=force_profile,
+    force=lambda duration: alternating_steps(FORCE_LOW, FORCE_HIGH, FORCE_PERIOD, duration),
 )
 
 

@@ -36,6 +36,9 @@ class HybridTask:
         force_kp, force_ki: PI gains on the measured force (dimensionless, 1/s); 0, 0 = feed-forward.
         posture: joint configuration the redundancy (null space) is pulled to; posture_kp its gain (1/s²).
         contact_kd: damping of the contact-velocity drift stabilisation (1/s).
+        sliding: on a surface with friction, the tool slides: the QP's contact models kinetic friction
+            (a sliding ``PointContact``, force f_n (n − μ ŝ)); otherwise it is a sticking contact with
+            friction-cone rows.  The closed-form laws use the normal row only either way.
     """
 
     robot: Robot
@@ -52,6 +55,7 @@ class HybridTask:
     posture: np.ndarray | None = None
     posture_kp: float = 25.0
     contact_kd: float = 0.0
+    sliding: bool = True
 
     def __post_init__(self) -> None:
         self.motion = as_motion_reference(self.motion, 3, "hybrid task motion")
@@ -101,6 +105,7 @@ class HybridTask:
         if self.surface is None:
             raise ValueError("a hybrid task in free space has no contact")
         kwargs.setdefault("kd", self.contact_kd)
+        kwargs.setdefault("sliding", self.sliding and self.surface.mu > 0)
         return PointContact.on_surface("tool", self.tool_frame, self.surface, plane=self.robot.plane,
                                        offset=self.robot.tool_radius, **kwargs)
 

@@ -13,7 +13,8 @@ def solve_ik(model: pin.Model, frame: str, position, rotation=None, q_init=None,
     """A configuration that puts ``frame`` at ``position`` (WORLD, m) and, if given, ``rotation`` (3x3).
 
     ``rows`` picks the rows of the 6-D error (x, y, z, rx, ry, rz) to satisfy (default: all that are
-    specified).  Raises ValueError if the target is not reached to ``tol``.
+    specified).  Angles of one-dof revolute joints are wrapped by whole turns into [-π, π).  Raises
+    ValueError if the target is not reached to ``tol`` or the result is outside the joint limits.
     """
     if not model.existFrame(frame):
         raise ValueError(f"unknown frame {frame!r}")
@@ -31,8 +32,20 @@ def solve_ik(model: pin.Model, frame: str, position, rotation=None, q_init=None,
         err[3:] = 0.0 if rotation is None else pin.log3(np.asarray(rotation) @ oMf.rotation.T)
         e = err[rows]
         if np.linalg.norm(e) < tol:
-            return q
+            return _wrapped_within_limits(model, q)
         J = pin.computeFrameJacobian(model, data, q, fid, LWA)[rows]
         dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(rows)), e)
         q = pin.integrate(model, q, dq)
     raise ValueError(f"inverse kinematics of {frame!r} did not converge (residual {np.linalg.norm(e):.2e})")
+
+
+def _wrapped_within_limits(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    q = q.copy()
+    for j in model.joints[1:]:
+        if j.shortname() in ("JointModelRY", "JointModelRX", "JointModelRZ", "JointModelRevoluteUnaligned"):
+            i = j.idx_q
+            q[i] = (q[i] + np.pi) % (2 * np.pi) - np.pi
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
+        raise ValueError(f"inverse kinematics found q = {np.round(q, 3)} outside the joint limits; try another q_init")
+    return q

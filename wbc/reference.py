@@ -106,3 +106,9 @@ def smooth_step_profile(times, values, ramp: float = 0.1) -> ForceReference:
         return out
 
     return ref
+
+
+def alternating_steps(low: float, high: float, period: float, duration: float) -> ForceReference:
+    """low, high, low, ... switching every period / 2 seconds, from t = 0 to past ``duration``."""
+    times = np.arange(0.0, duration + period, period / 2)
+    return step_profile(times, [low if i % 2 == 0 else high for i in range(len(times))])

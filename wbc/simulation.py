@@ -4,6 +4,15 @@ The controller runs at ``control_dt`` (default 1 ms, 1 kHz); between two ticks M
 its own steps (``robot.mj_model.opt.timestep``) as fit, with the torque held (zero-order hold) and
 clamped by the actuators' ``ctrlrange``.  Each tick reads q, v and the contact force of every contact
 geom from MuJoCo and hands them to the controller.
+
+Friction.  MuJoCo computes the normal contact forces (every surface is a ``condim=1`` geom).  Coulomb
+friction is applied here, at every physics step, as an external force at the contact point:
+F_t = −μ f_n v_t / sqrt(‖v_t‖² + v_ε²), with f_n MuJoCo's normal force, v_t the robot's sliding velocity
+at the contact point and v_ε = ``SLIP_VELOCITY``.  Reason: with MuJoCo 4.0's own soft friction (condim 3,
+pyramidal or elliptic cones) a tool driven along a surface hops off it: a 1 kg sphere pressed with 10 N and
+velocity-servoed at 0.2 m/s on a μ = 0.5 plane has no contact 89 % of the time (std of f_n 29 N), and the
+wall scenario with μ = 0.1 loses contact 69 % of the time under every controller, with or without a friction
+model in the controller.  The regularised sign makes a sticking contact creep at about v_ε·F_t/(μ f_n).
 """
 
 from __future__ import annotations
@@ -18,6 +27,9 @@ from wbc.controller import Controller
 from wbc.log import RunLog
 
 
+SLIP_VELOCITY = 0.01  # m/s, regularisation of the friction force's direction
+
+
 class MujocoSimulation:
     """The MuJoCo side of the loop: state in, torques out, contact forces read off ``MjData``."""
 
@@ -25,17 +37,28 @@ class MujocoSimulation:
         self.robot = robot
         self.model = robot.mj_model
         self.data = mujoco.MjData(self.model)
-        self.reset(q0, v0)
         self._geom_ids = {name: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
                           for name in robot.contact_geoms}
+        self._robot_geoms = set(self._geom_ids.values())
+        self._friction = {}  # surface geom id -> mu
+        for s in robot.surfaces:
+            gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, s.name)
+            if s.mu > 0 and gid >= 0:
+                self._friction[gid] = s.mu
         self._tool_site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, robot.tool_frame)
         self._f6 = np.zeros(6)
+        self._vel6 = np.zeros(6)
+        self._zero3 = np.zeros(3)
+        self._friction_force = {gid: np.zeros(3) for gid in self._robot_geoms}
+        self.reset(q0, v0)
 
     def reset(self, q0, v0=None) -> None:
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = q0
         self.data.qvel[:] = 0.0 if v0 is None else v0
         mujoco.mj_forward(self.model, self.data)
+        for f in self._friction_force.values():
+            f[:] = 0.0
 
     @property
     def time(self) -> float:
@@ -54,9 +77,10 @@ class MujocoSimulation:
         return self.data.site_xpos[self._tool_site].copy()
 
     def contact_force(self, geom: str) -> np.ndarray:
-        """Total force (WORLD, N) that the environment applies on robot geom ``geom``."""
+        """Total force (WORLD, N) that the environment applies on robot geom ``geom``: MuJoCo's normal
+        forces plus the Coulomb friction applied at the last physics step."""
         gid = self._geom_ids[geom]
-        total = np.zeros(3)
+        total = self._friction_force[gid].copy()
         d = self.data
         for i in range(d.ncon):
             con = d.contact[i]
@@ -68,11 +92,42 @@ class MujocoSimulation:
             total += f_world if con.geom2 == gid else -f_world
         return total
 
+    def _apply_friction(self) -> None:
+        """Set ``qfrc_applied`` to the Coulomb friction of every robot-surface contact (see module doc)."""
+        d, m = self.data, self.model
+        d.qfrc_applied[:] = 0.0
+        for f in self._friction_force.values():
+            f[:] = 0.0
+        for i in range(d.ncon):
+            con = d.contact[i]
+            g1, g2 = con.geom1, con.geom2
+            if g1 in self._friction and g2 in self._robot_geoms:
+                surface, robot_geom = g1, g2
+            elif g2 in self._friction and g1 in self._robot_geoms:
+                surface, robot_geom = g2, g1
+            else:
+                continue
+            mujoco.mj_contactForce(m, d, i, self._f6)
+            f_n = self._f6[0]
+            if f_n <= 0.0:
+                continue
+            body = m.geom_bodyid[robot_geom]
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, robot_geom, self._vel6, 0)
+            # velocity of the contact point: geom origin's linear velocity + ω × (p − geom origin)
+            v = self._vel6[3:] + np.cross(self._vel6[:3], con.pos - d.geom_xpos[robot_geom])
+            n = con.frame[:3]
+            v_t = v - n * (n @ v)
+            force = -self._friction[surface] * f_n * v_t / np.sqrt(v_t @ v_t + SLIP_VELOCITY ** 2)
+            mujoco.mj_applyFT(m, d, force, self._zero3, con.pos, body, d.qfrc_applied)
+            self._friction_force[robot_geom] += force
+
     def step(self, tau: np.ndarray, duration: float) -> None:
         """Apply ``tau`` (N m, clamped by the actuators) for ``duration`` seconds of simulated time."""
         self.data.ctrl[:] = tau
         n = max(1, int(round(duration / self.model.opt.timestep)))
         for _ in range(n):
+            if self._friction:
+                self._apply_friction()
             mujoco.mj_step(self.model, self.data)
 
 

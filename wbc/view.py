@@ -96,11 +96,16 @@ class _Plane(mg.Geometry):
 
 
 class _OnTopMesh(mg.Mesh):
-    """A mesh drawn after everything else (heads-up display)."""
+    """A mesh drawn after the scene and through it (heads-up display, forces): its material should not
+    test depth."""
+
+    def __init__(self, geometry, material, render_order: int = 1000):
+        super().__init__(geometry, material)
+        self.render_order = int(render_order)
 
     def lower(self):
         data = super().lower()
-        data["object"]["renderOrder"] = 1000
+        data["object"]["renderOrder"] = self.render_order
         return data
 
 
@@ -519,6 +524,11 @@ class Viewer:
 
     # ------------------------------------------------------------------ live machinery
 
+    @property
+    def frames_published(self) -> int:
+        """How many states were handed to the live view (by ``on_tick``, ``flush`` and ``display``)."""
+        return self._published
+
     def _publish(self, state: _State) -> None:
         with self._cv:
             self._pending = state
@@ -735,7 +745,7 @@ class _Scene:
         center = 0.5 * (lo + hi)
         radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.3)
         self.scale = radius
-        self.arrow_radius = 0.006 * radius
+        self.arrow_radius = 0.008 * radius
         self.head_len = 0.05 * radius
         self.cone_height = 0.12 * radius
         planar = robot.plane is not None
@@ -751,7 +761,7 @@ class _Scene:
                 direction[robot.plane[1]] += 0.12
             else:
                 direction = np.array([1.0, 0.75, 0.55])
-            offset = direction / np.linalg.norm(direction) * (1.65 * radius + 0.2)
+            offset = direction / np.linalg.norm(direction) * (1.5 * radius + 0.2)
         vis["/Background"].set_property("top_color", [0.97, 0.97, 0.98])
         vis["/Background"].set_property("bottom_color", [0.78, 0.81, 0.86])
         vis["/Grid"].set_property("visible", False)
@@ -807,13 +817,16 @@ class _Scene:
             self.frame_id(info.frame)
             c = root[name]
             tool = self.robot.tool_radius if info.frame == self.robot.tool_frame else 0.0
-            c["point"].set_object(mg.Sphere(max(1.3 * tool, 0.012 * self.scale)),
-                                  mg.MeshLambertMaterial(color=CONTACT_COLOR))
-            for kind, color, radius, opacity in (("measured", MEASURED_COLOR, r, 1.0),
-                                                 ("commanded", COMMANDED_COLOR, 1.7 * r, 0.55)):
-                mat = mg.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1)
-                c[kind]["shaft"].set_object(mg.Cylinder(1.0, radius), mat)
-                c[kind]["head"].set_object(mg.Cylinder(self.head_len, radiusTop=0.0, radiusBottom=2.4 * radius), mat)
+            # forces are drawn through the robot (a force along a link would hide inside it)
+            c["point"].set_object(_OnTopMesh(mg.Sphere(max(1.3 * tool, 0.012 * self.scale)),
+                                             mg.MeshLambertMaterial(color=CONTACT_COLOR, transparent=True, depthTest=False), 12))
+            for kind, color, radius, opacity, order in (("commanded", COMMANDED_COLOR, 1.8 * r, 0.5, 10),
+                                                        ("measured", MEASURED_COLOR, r, 1.0, 11)):
+                # both transparent: three.js draws opaque meshes first, and renderOrder only sorts within a pass
+                mat = mg.MeshLambertMaterial(color=color, opacity=opacity, transparent=True, depthTest=False)
+                c[kind]["shaft"].set_object(_OnTopMesh(mg.Cylinder(1.0, radius), mat, order))
+                c[kind]["head"].set_object(_OnTopMesh(
+                    mg.Cylinder(self.head_len, radiusTop=0.0, radiusBottom=2.4 * radius), mat, order))
             if self.viewer.friction_cones and info.mu > 0:
                 h = self.cone_height
                 c["cone"].set_object(mg.Cylinder(h, radiusTop=info.mu * h, radiusBottom=0.0),
@@ -853,7 +866,7 @@ class _Scene:
                 hud["legend"][f"{key}_box"].set_object(_hud_square(0.022, color))
                 hud["legend"][f"{key}_box"].set_transform(_T(p=[x, y, 0.0]))
                 hud["legend"][f"{key}_txt"].set_object(_text_object(label, 0.30, 30))
-                hud["legend"][f"{key}_txt"].set_transform(_T(p=[x + 0.135, y, 0.0]))
+                hud["legend"][f"{key}_txt"].set_transform(_T(p=[x + 0.165, y, 0.0]))
 
     # ------------------------------------------------------------------ one frame
 

@@ -166,7 +166,7 @@ class HybridLaw(Controller):
         self.posture_kd = 2.0 * np.sqrt(self.posture_kp)
 
         if contacts is None:
-            contacts = [] if task.surface is None else [task.contact(mu=0.0)]
+            contacts = [] if task.surface is None else [task.contact(mu=0.0, sliding=False)]
         self.contacts = list(contacts)
         names = [c.name for c in self.contacts]
         if len(set(names)) != len(names):

@@ -1,0 +1,207 @@
+"""Kinematic (in)stability of the Raibert–Craig position loop, and Fisher–Mujtaba's correction.
+
+An & Hollerbach 1987: linearise the Raibert–Craig hybrid law of a planar 2R arm about a rest
+configuration in free space, the horizontal axis force-controlled with a zero force reference and the
+vertical axis position-controlled, with scalar joint gains k_p (N m/rad), k_v (N m s/rad):
+
+    M δq̈ + k_v G δq̇ + k_p G δq = 0,   G = J⁻¹(I − S)J  (Raibert–Craig),  G = ((I − S)J)⁺(I − S)J  (Fisher–Mujtaba).
+
+This script computes the largest real part of the loop's eigenvalues (1/s; the structural zero
+eigenvalues of the force-controlled direction excluded, see ``wbc.laws.stability``) over a grid of
+``planar_2r`` configurations for both forms, prints the worst cases, and runs both laws in MuJoCo, in
+free space, from the most unstable configuration (or ``--at``), slightly perturbed, to show the
+divergence of Raibert–Craig and its absence with Fisher–Mujtaba.  G is taken from the law objects
+themselves (``error_map(state) @ J``), so the analysis is of the implemented laws.
+
+Angles (degrees): Q1 is link 1's angle from the horizontal +x axis and Q2 the elbow angle of link 2
+relative to link 1, in the model's sense (positive = rotation about +y, which turns +x towards −z).  The
+problem is symmetric under z → −z, so the map with the counter-clockwise convention is the same with
+(Q1, Q2) → (−Q1, −Q2).
+
+    python scenarios/kinematic_stability.py [--kp 100] [--kv 20] [--step 5] [--margin 10]
+        [--at Q1 Q2] [--json out.json] [--plot map.png] [--duration 1.0] [--no-sim]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+import robots  # noqa: E402
+import wbc  # noqa: E402
+from wbc.laws import FisherMujtaba, RaibertCraig  # noqa: E402
+from wbc.laws.stability import active_modes, trace_mode  # noqa: E402
+
+LAWS = (("raibert_craig", RaibertCraig), ("fisher_mujtaba", FisherMujtaba))
+
+
+def build_laws(robot, q_ref: np.ndarray, kp: float, kv: float) -> dict:
+    """Both laws for the 2R in free space: a virtual vertical wall only defines S (horizontal = force
+    direction, zero force reference), the tool position at ``q_ref`` is the motion reference, joint gains
+    are exactly (kp, kv) (joint-gain inertia 1 kg m²)."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q_ref)
+    p = data.oMf[robot.model.getFrameId(robot.tool_frame)].translation.copy()
+    virtual = robots.wall(x=float(p[0]) + 1.0, name="virtual_wall")
+    task = wbc.HybridTask(robot, virtual, p, np.eye(3), 0.0, kp=kp, kd=kv, kp_rot=kp, kd_rot=kv, posture=q_ref)
+    return {name: cls(task, contacts=(), inertia=1.0) for name, cls in LAWS}
+
+
+def analyse(law, q: np.ndarray, kp: float, kv: float) -> tuple[float, float, np.ndarray]:
+    """(largest real part of the active modes (1/s), μ = tr(M⁻¹G), the active modes) at rest at q."""
+    d = law.tick_data(q, np.zeros(law.nv), 0.0, {})
+    G = law.error_map(d) @ d.J
+    modes = active_modes(d.M, G, kp, kv)
+    return float(np.max(modes.real)), trace_mode(d.M, G), modes
+
+
+def grid_axes(step: float, margin: float, at=None):
+    if at is not None:
+        return np.array([float(at[0])]), np.array([float(at[1])])
+    q1 = np.arange(-180.0, 180.0, step)
+    q2 = np.arange(-180.0, 180.0, step)
+    q2 = q2[np.abs(np.sin(np.deg2rad(q2))) >= np.sin(np.deg2rad(margin)) - 1e-12]
+    return q1, q2
+
+
+def stability_map(robot, kp: float, kv: float, step: float = 5.0, margin: float = 10.0, at=None) -> dict:
+    """Largest real part over the grid for both laws; see the module docstring."""
+    q1s, q2s = grid_axes(step, margin, at)
+    out = {}
+    laws = build_laws(robot, np.deg2rad([q1s[0], q2s[0]]), kp, kv)
+    for name, law in laws.items():
+        values = np.full((len(q1s), len(q2s)), np.nan)
+        mus = np.full_like(values, np.nan)
+        for i, a in enumerate(q1s):
+            for j, b in enumerate(q2s):
+                values[i, j], mus[i, j], _ = analyse(law, np.deg2rad([a, b]), kp, kv)
+        flat = np.argsort(values, axis=None)[::-1]
+        worst = []
+        for idx in flat[:5]:
+            i, j = np.unravel_index(idx, values.shape)
+            worst.append({"q_deg": [float(q1s[i]), float(q2s[j])], "largest_real_part": float(values[i, j]),
+                          "trace_Minv_G": float(mus[i, j])})
+        i, j = np.unravel_index(flat[0], values.shape)
+        out[name] = {
+            "largest_real_part": float(values[i, j]),
+            "at_q": [float(q1s[i]), float(q2s[j])],
+            "grid": {"q1_deg": q1s.tolist(), "q2_deg": q2s.tolist(), "step_deg": step, "singularity_margin_deg": margin,
+                     "points": int(values.size), "unstable_points": int(np.sum(values > 0)),
+                     "largest_real_part": values.tolist()},
+            "worst_cases": worst,
+            "kp": kp, "kv": kv, "units": {"largest_real_part": "1/s", "angles": "deg", "kp": "N m/rad", "kv": "N m s/rad"},
+        }
+    return out
+
+
+def simulate(robot, q_deg, kp: float, kv: float, duration: float = 1.0, perturbation: float = 1e-3) -> dict:
+    """Run both laws in MuJoCo (free space) from q_deg + perturbation (rad), at rest."""
+    q_ref = np.deg2rad(np.asarray(q_deg, float))
+    laws = build_laws(robot, q_ref, kp, kv)
+    q0 = q_ref + perturbation * np.array([1.0, -1.0])
+    res = {}
+    for name, law in laws.items():
+        log = wbc.run(law, robot, duration, q0, contacts={})
+        dev = np.abs(log.q - q_ref).max(axis=1)
+        above = np.flatnonzero(dev > 0.1)
+        z_err = np.abs(log.tool[:, 2] - log.tool[0, 2])
+        res[name] = {"max_joint_deviation_rad": float(dev.max()), "final_joint_deviation_rad": float(dev[-1]),
+                     "initial_joint_deviation_rad": float(dev[0]),
+                     "max_vertical_error_m": float(z_err.max()),
+                     "time_to_0.1_rad_s": float(log.t[above[0]]) if above.size else None,
+                     "diverged": bool(dev.max() > 0.1),
+                     "statuses": sorted(set(str(s) for s in log.status))}
+    return res
+
+
+def plot(result: dict, path: str, demo_q=None) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import SymLogNorm
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharey=True)
+    for ax, (name, r) in zip(axes, result.items()):
+        g = r["grid"]
+        v = np.array(g["largest_real_part"], dtype=float)
+        q1, q2 = np.array(g["q1_deg"]), np.array(g["q2_deg"])
+        lim = max(1.0, float(np.nanmax(np.abs(v))))
+        im = ax.pcolormesh(q2, q1, v, cmap="coolwarm", norm=SymLogNorm(linthresh=1.0, vmin=-lim, vmax=lim), shading="nearest")
+        if v.shape[0] > 1 and v.shape[1] > 1 and np.nanmax(v) > 0 > np.nanmin(v):
+            ax.contour(q2, q1, v, levels=[0.0], colors="k", linewidths=0.8)
+        if demo_q is not None:
+            ax.plot(demo_q[1], demo_q[0], "k*", ms=12)
+        ax.set_title(f"{name}: max Re s = {r['largest_real_part']:.3g} 1/s\n"
+                     f"({g['unstable_points']}/{g['points']} unstable), kp={r['kp']}, kv={r['kv']}")
+        ax.set_xlabel("Q2, elbow (deg)")
+        fig.colorbar(im, ax=ax, label="largest real part (1/s)")
+    axes[0].set_ylabel("Q1, link 1 from horizontal (deg)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--kp", type=float, default=100.0, help="scalar joint stiffness k_p (N m/rad)")
+    ap.add_argument("--kv", type=float, default=20.0, help="scalar joint damping k_v (N m s/rad)")
+    ap.add_argument("--at", type=float, nargs=2, metavar=("Q1", "Q2"), help="one configuration only (degrees)")
+    ap.add_argument("--step", type=float, default=5.0, help="grid step (deg)")
+    ap.add_argument("--margin", type=float, default=10.0, help="skip |sin Q2| < sin(margin): the singular arm (deg)")
+    ap.add_argument("--json", help="write the results here")
+    ap.add_argument("--plot", help="write a PNG map here")
+    ap.add_argument("--duration", type=float, default=1.0, help="MuJoCo run length (s)")
+    ap.add_argument("--perturbation", type=float, default=1e-3, help="initial joint offset of the MuJoCo run (rad)")
+    ap.add_argument("--no-sim", action="store_true", help="skip the MuJoCo run")
+    args = ap.parse_args(argv)
+    if not (args.kp > 0 and args.kv >= 0 and args.step > 0):
+        ap.error("need kp > 0, kv >= 0 and step > 0")
+    robot = robots.load("planar_2r")
+    t0 = time.perf_counter()
+    result = stability_map(robot, args.kp, args.kv, args.step, args.margin, args.at)
+    elapsed = time.perf_counter() - t0
+    print(f"planar_2r, horizontal axis force-controlled (zero force), vertical position-controlled; "
+          f"k_p = {args.kp} N m/rad, k_v = {args.kv} N m s/rad; {result['raibert_craig']['grid']['points']} "
+          f"configurations ({elapsed:.1f} s)")
+    for name, r in result.items():
+        g = r["grid"]
+        print(f"\n{name}: largest real part {r['largest_real_part']:+.4g} 1/s at Q = ({r['at_q'][0]:.1f}, "
+              f"{r['at_q'][1]:.1f}) deg; {g['unstable_points']}/{g['points']} configurations with Re s > 0")
+        for w in r["worst_cases"]:
+            print(f"    Q = ({w['q_deg'][0]:7.1f}, {w['q_deg'][1]:7.1f}) deg   max Re s = {w['largest_real_part']:+10.4g} 1/s"
+                  f"   tr(M⁻¹G) = {w['trace_Minv_G']:+.4g} 1/(kg m²)")
+    demo_q = result["raibert_craig"]["at_q"]
+    if not args.no_sim:
+        sim = simulate(robot, demo_q, args.kp, args.kv, args.duration, args.perturbation)
+        print(f"\nMuJoCo, free space, from Q = ({demo_q[0]:.1f}, {demo_q[1]:.1f}) deg + {args.perturbation} rad, "
+              f"{args.duration} s:")
+        for name, s in sim.items():
+            t = s["time_to_0.1_rad_s"]
+            print(f"    {name:15s} max |q − q*| = {s['max_joint_deviation_rad']:.3g} rad, final {s['final_joint_deviation_rad']:.3g} rad, "
+                  f"vertical error max {s['max_vertical_error_m']:.3g} m -> "
+                  + (f"DIVERGES (0.1 rad after {t:.3f} s)" if s["diverged"] else "no divergence"))
+        for name in result:
+            result[name]["mujoco"] = dict(sim[name], start_q_deg=list(demo_q), duration_s=args.duration,
+                                          perturbation_rad=args.perturbation)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=1)
+        print(f"\nwrote {args.json}")
+    if args.plot:
+        plot(result, args.plot, demo_q)
+        print(f"wrote {args.plot}")
+    return result
+
+
+if __name__ == "__main__":
+    main()

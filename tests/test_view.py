@@ -1,0 +1,194 @@
+"""The meshcat view: live page and offline replay rendered by a real headless browser, and a run's
+numbers unchanged by the view.
+
+The browser is Debian's ``chromium`` (``.ci/run`` installs it); the browser tests skip only without it.
+One short planar 3R run against a wall (0.3 s, force steps 5 -> 15 -> 25 N, tool moving 0.3 m along the
+wall at 1 Hz) is made with the live view (screenshots at two ticks) and once without it.
+"""
+
+from __future__ import annotations
+
+import base64
+import re
+import time
+
+import numpy as np
+import pytest
+import umsgpack
+from PIL import Image
+
+import robots
+import wbc
+from wbc.ik import solve_ik
+from wbc.reference import sine_motion, step_profile
+from wbc.view import Viewer, chromium, record, screenshot
+
+DURATION = 0.3
+SHOT_TICKS = (100, 299)
+
+needs_browser = pytest.mark.skipif(chromium() is None, reason="chromium is not installed (Debian: apt-get install "
+                                                                "chromium; .ci/run installs it)")
+
+
+def _scenario():
+    wall = robots.wall(x=1.8)
+    robot = robots.load("planar_3r", surfaces=(wall,))
+    p0 = np.array([1.8 - robot.tool_radius, 0.0, -0.6])
+    q0 = solve_ik(robot.model, "tool", p0, np.eye(3), q_init=robot.q0, rows=[0, 2, 4])
+    task = wbc.HybridTask(robot, wall, sine_motion(p0, [0, 0, 1], 0.3, 1.0), np.eye(3),
+                          step_profile([0.0, 0.1, 0.2], [5.0, 15.0, 25.0]), posture=q0)
+    return robot, task, q0
+
+
+def _run(on_tick=None):
+    robot, task, q0 = _scenario()
+    controller = wbc.build_qp(task)
+    log = wbc.run(controller, robot, DURATION, q0, on_tick=on_tick,
+                  references={"motion": lambda t: task.motion(t)[0]})
+    return robot, task, controller, log
+
+
+def _robot_pixels(png) -> np.ndarray:
+    """Mask of the planar arm's blue rods (rgba 0.2 0.4 0.8, lit) in a screenshot."""
+    a = np.asarray(Image.open(png).convert("RGB"), dtype=int)
+    r, g, b = a[..., 0], a[..., 1], a[..., 2]
+    return (b > r + 60) & (b > g + 25)
+
+
+def _assert_drawn(png) -> np.ndarray:
+    gray = np.asarray(Image.open(png).convert("L"), dtype=float)
+    assert gray.std() > 5.0, f"{png}: the canvas looks blank (std {gray.std():.2f})"
+    mask = _robot_pixels(png)
+    assert mask.sum() > 500, f"{png}: the robot is not drawn ({mask.sum()} robot pixels)"
+    return mask
+
+
+@pytest.fixture(scope="module")
+def live_run(tmp_path_factory):
+    """The run with the live view, a screenshot of the live page at two ticks, and the viewer's stats."""
+    if chromium() is None:
+        pytest.skip("chromium is not installed (Debian: apt-get install chromium; .ci/run installs it)")
+    out = tmp_path_factory.mktemp("live")
+    robot, task, _ = _scenario()
+    controller = wbc.build_qp(task)
+    viewer = Viewer(robot, controller, targets={"motion": "motion"}, friction_cones=True)
+    shots, stats = {}, {}
+
+    def on_tick(k, sim, log):
+        viewer.on_tick(k, sim, log)
+        if k in SHOT_TICKS:  # blocks the loop for the browser: the run's numbers must not care
+            viewer.flush()
+            shots[k] = screenshot(viewer.url, out / f"live_{k}.png")
+
+    start = time.perf_counter()
+    try:
+        _, _, q0 = _scenario()
+        log = wbc.run(controller, robot, DURATION, q0, on_tick=on_tick,
+                      references={"motion": lambda t: task.motion(t)[0]})
+        stats["wall"] = time.perf_counter() - start
+        stats["published"] = viewer.frames_published
+        stats["url"] = viewer.url
+        html = viewer.record(log, out / "replay.html", loop=False)
+    finally:
+        viewer.close()
+    return {"log": log, "shots": shots, "stats": stats, "html": html, "robot": robot, "out": out}
+
+
+@needs_browser
+def test_live_page_draws_the_robot_and_follows_the_run(live_run):
+    shots = live_run["shots"]
+    assert set(shots) == set(SHOT_TICKS)
+    assert live_run["stats"]["url"].startswith("http://127.0.0.1:")
+    first, last = (_assert_drawn(shots[k]) for k in SHOT_TICKS)
+    a = np.asarray(Image.open(shots[SHOT_TICKS[0]]).convert("RGB"), dtype=int)
+    b = np.asarray(Image.open(shots[SHOT_TICKS[1]]).convert("RGB"), dtype=int)
+    assert np.abs(a - b).sum(axis=2).astype(bool).sum() > 500, "the live page did not change between the two ticks"
+    assert (first ^ last).sum() > 200, "the robot did not move on the page between the two ticks"
+
+
+@needs_browser
+def test_live_view_is_decimated(live_run):
+    stats = live_run["stats"]
+    # at most fps updates per second of wall time, plus the first tick, the last one and the two flushes
+    assert stats["published"] <= stats["wall"] * 30.0 + 5
+    assert stats["published"] < len(live_run["log"].t) / 10
+
+
+@needs_browser
+def test_run_is_identical_with_and_without_view(live_run):
+    viewed = live_run["log"]
+    _, _, _, plain = _run()
+    for name in ("t", "q", "v", "tau", "tau_applied", "tool", "status", "iterations"):
+        assert np.array_equal(getattr(viewed, name), getattr(plain, name)), name
+    for field in ("measured", "commanded", "references"):
+        a, b = getattr(viewed, field), getattr(plain, field)
+        assert a.keys() == b.keys()
+        for key in a:
+            assert np.array_equal(a[key], b[key], equal_nan=True), f"{field}/{key}"
+
+
+def _commands(html: str) -> list[dict]:
+    blobs = re.findall(r'fetch\("data:application/octet-binary;base64,([^"]+)"\)', html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+@needs_browser
+def test_replay_holds_the_animation_and_plays_offline(live_run):
+    html_path, log = live_run["html"], live_run["log"]
+    page = html_path.read_text()
+    assert not re.search(r"<(script|link|img|iframe)[^>]*\b(src|href)=", page), "the replay must be self-contained"
+    commands = _commands(page)
+    animations = [c for c in commands if c["type"] == "set_animation"]
+    assert len(animations) == 1
+    clips = {a["path"]: a["clip"] for a in animations[0]["animations"]}
+    n_frames = int(np.floor((log.t[-1] - log.t[0]) * 30 + 1e-9)) + 1
+    for body in ("link1", "link2", "link3"):
+        clip = clips[f"/meshcat/wbc/robot/b{live_run['robot'].mj_model.body(body).id}_{body}"]
+        assert clip["fps"] == 30
+        tracks = {t["name"]: t for t in clip["tracks"]}
+        assert {".position", ".quaternion", ".scale"} <= set(tracks)
+        assert len(tracks[".quaternion"]["keys"]) >= n_frames - 1  # the arm moves every frame
+        assert tracks[".quaternion"]["keys"][-1]["time"] >= n_frames - 1
+    arrows = [p for p in clips if p.endswith("/measured/shaft") or p.endswith("/commanded/shaft")]
+    assert len(arrows) == 2
+    digits = [p for p in clips if "/wbc_hud/time/" in p]
+    assert digits and all(clips[p]["tracks"][0]["type"] == "boolean" for p in digits)
+    # the page in the browser, from a file:// URL, no server
+    early = screenshot(html_path, live_run["out"] / "replay_early.png", budget_ms=50)
+    late = screenshot(html_path, live_run["out"] / "replay_late.png", budget_ms=3000)
+    _assert_drawn(early)
+    _assert_drawn(late)
+
+
+def test_record_without_a_server(tmp_path):
+    robot, task, controller, log = _run()
+    viewer = Viewer(robot, controller, live=False)
+    assert viewer.url is None
+    viewer.on_tick(0, None, log)  # no live view: a no-op
+    path = record(robot, log, tmp_path / "r.html", controller=controller, fps=10)
+    page = path.read_text()
+    assert "<title>wbc: qp on planar_3r" in page
+    (anim,) = [c for c in _commands(page) if c["type"] == "set_animation"]
+    assert all(a["clip"]["fps"] == 10 for a in anim["animations"])
+
+
+def test_force_arrows_are_scaled_and_rotated_into_world():
+    from meshcat import Visualizer
+
+    from wbc.view import _OfflineWindow, _Scene, _State
+
+    robot, task, controller, log = _run()
+    viewer = Viewer(robot, controller, live=False, force_scale=0.01)
+    scene = _Scene(viewer, Visualizer(window=_OfflineWindow()), "replay", [log.q[0]], ["tool"])
+    k = len(log.t) - 1
+    transforms, _ = scene.frame(_State.from_log(log, k))
+    normal = np.asarray(robot.surfaces[0].normal)
+    for kind, force in (("measured", log.measured["tool"][k]), ("commanded", controller.contacts[0].basis @ log.commanded["tool"][k])):
+        shaft = transforms[f"/meshcat/wbc/contacts/tool/{kind}/shaft"]
+        head = transforms[f"/meshcat/wbc/contacts/tool/{kind}/head"]
+        axis = shaft[:3, 1] / np.linalg.norm(shaft[:3, 1])  # meshcat cylinders lie along y
+        assert np.allclose(axis, force / np.linalg.norm(force), atol=1e-9)
+        assert axis @ normal > 0.99  # the wall pushes the tool back along its normal
+        tail = shaft[:3, 3] - 0.5 * shaft[:3, 1]
+        tip = head[:3, 3] + 0.5 * scene.head_len * head[:3, 1] / np.linalg.norm(head[:3, 1]) * np.linalg.norm(head[:3, 0])
+        assert np.isclose(np.linalg.norm(tip - tail), 0.01 * np.linalg.norm(force), rtol=1e-6)

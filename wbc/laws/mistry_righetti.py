@@ -1,0 +1,68 @@
+"""Mistry & Righetti 2011, "Operational space control of constrained and underactuated systems" (RSS).
+
+Review eq. (26), with M_c = P M + I − P (so that M_c q̈ + P h − C q̇ = P τ) and Λ_c = (J M_c⁻¹ P Jᵀ)⁻¹:
+
+    Λ_c ÿ + Λ_c (J M_c⁻¹ (P h − C q̇) − J̇ q̇) = F.
+
+Λ_c is invertible only for task rows compatible with the constraint (J M_c⁻¹P has rank ≤ n − m), so the
+law uses the motion rows J_m = U_mᵀ J (the free directions of the task):
+
+    F = Λ_c (ÿ_r,m − J̇_m v) + Λ_c J_m M_c⁻¹ (P h − c),    τ = J_mᵀ F + (I − J_mᵀ J̄_cᵀ) τ₀,
+    J̄_c = M_c⁻¹ P J_mᵀ Λ_c,
+
+which gives J_m q̈ + J̇_m v = ÿ_r,m exactly (c = J_c⁺ b_c = C q̇ for a rigid contact).  The null-space
+torque τ₀ leaves the task acceleration unchanged.  Here
+
+    τ₀ = M q̈_post − J_cᵀ (λ_cmd − λ_a)
+
+(``force_term=True``, the default): a posture torque, and a force torque that sets the contact force to
+λ_cmd — a torque along J_cᵀ passes the null-space projector unchanged ((I − J_mᵀJ̄_cᵀ) J_cᵀ = J_cᵀ since
+P J_cᵀ = 0) and shifts λ by exactly its coefficient; λ_a is the contact force that J_mᵀF + posture
+alone would produce.  With ``force_term=False`` the contact force is whatever the constraint supplies.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.laws.base import HybridLaw
+from wbc.laws.projector import RANK_TOL, SingularLaw, mistry_inertia
+
+
+class MistryRighetti(HybridLaw):
+    """Mistry–Righetti 2011 operational-space control with projected dynamics."""
+
+    name = "mistry_righetti"
+    requires_contact = True
+
+    def __init__(self, task, dt: float = 1e-3, force_term: bool = True, **kwargs):
+        self.force_term = bool(force_term)
+        self.controls_force = self.force_term
+        super().__init__(task, dt=dt, **kwargs)
+        k_m = self.Um.shape[1]
+        if k_m > self.nv - self.m:
+            raise ValueError(f"{self.name}: {k_m} motion rows but only {self.nv - self.m} joint directions left by the "
+                             "contact: Λ_c = (J M_c⁻¹ P Jᵀ)⁻¹ would be singular")
+
+    def law(self, d):
+        pr = d.proj
+        P, c = pr.P, pr.c
+        Mc = mistry_inertia(d.M, P)
+        N = np.linalg.solve(Mc, P)  # M_c⁻¹ P, the constrained inverse inertia (symmetric)
+        Jm = d.Jm
+        Lc_inv = Jm @ N @ Jm.T
+        s = np.linalg.svd(Lc_inv, compute_uv=False)
+        if s.size and s[-1] <= RANK_TOL * max(s[0], 1e-300):
+            raise SingularLaw(f"J_m M_c⁻¹ P J_mᵀ is singular (σ = {s})")
+        Lc = np.linalg.inv(Lc_inv)
+        Lc = 0.5 * (Lc + Lc.T)
+        F = Lc @ d.bm + Lc @ (Jm @ np.linalg.solve(Mc, P @ d.h - c))
+        Jbar = N @ Jm.T @ Lc  # n x k_m
+        tau0 = d.M @ d.qdd_post
+        tau = Jm.T @ F + tau0 - Jm.T @ (Jbar.T @ tau0)
+        qdd = np.linalg.solve(Mc, P @ (tau - d.h) + c)
+        lam = pr.force_from_joint(d.M @ qdd + d.h - tau)
+        if self.force_term:
+            tau = tau - d.Jc.T @ (d.lam_cmd - lam)
+            lam = d.lam_cmd.copy()
+        return tau, qdd, lam
