@@ -97,6 +97,8 @@ class FrameTask(Task):
     def bind(self, layout: Layout, state: RobotState) -> None:
         self._index = state.register_frame(self.frame)
         self._nv = layout.nv
+        self._R6T = np.kron(np.eye(2), self.axes.T)  # blockdiag(Rᵀ, Rᵀ)
+        self._J6 = np.zeros((6, layout.nv))
 
     def desired_acceleration(self, state: RobotState, t: float) -> np.ndarray:
         """The commanded spatial acceleration (6, WORLD axes) before rotation into the task axes."""
@@ -119,15 +121,11 @@ class FrameTask(Task):
 
     def fill(self, state: RobotState, tick: TickInput, A: np.ndarray, b: np.ndarray) -> None:
         k = self._index
-        J = state.J[k]
         acc = self.desired_acceleration(state, tick.t) - state.drift[k]
-        R = self.axes
-        lin_J, ang_J = R.T @ J[:3], R.T @ J[3:]
-        lin_b, ang_b = R.T @ acc[:3], R.T @ acc[3:]
-        full_J = np.vstack([lin_J, ang_J])
-        full_b = np.concatenate([lin_b, ang_b])
-        A[:, : self._nv] = full_J[self.rows]
-        b[:] = full_b[self.rows]
+        # rotate both halves of the 6-row Jacobian and target into the task axes, keep the masked rows
+        np.matmul(self._R6T, state.J[k], out=self._J6)
+        A[:, : self._nv] = self._J6[self.rows]
+        b[:] = (self._R6T @ acc)[self.rows]
 
     def error(self, state: RobotState, t: float) -> np.ndarray:
         """Tracking error (6, task axes): position (m) then orientation (rad)."""

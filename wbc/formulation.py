@@ -75,6 +75,8 @@ class QPFormulation:
         self.l = np.zeros(self.n_in)
         self.u = np.zeros(self.n_in)
         self.Jc = np.zeros((layout.n_forces, nv))
+        self._contact_C = {c.name: np.zeros((c.n_in, c.dim)) for c in self.contacts}
+        self._eye = {d: np.eye(d) for d in (1, 2, 3, 6)}
         self._selection = np.zeros((na, nv))
         self._selection[:, nv - na:] = np.eye(na)
 
@@ -89,6 +91,7 @@ class QPFormulation:
         for t in self.tasks:
             rows = self.task_rows[t.name]
             t.fill(st, tick, self.A_task[rows], self.b_task[rows])
+            self.w_task[rows] = t.weight  # weights may change between ticks (e.g. a task faded out)
         self.A[:] = 0.0
         self.C[:] = 0.0
         self.A[:nv, L.qdd] = st.M
@@ -101,7 +104,8 @@ class QPFormulation:
             force_cols = L.force_slice(c.name)
             Jc = self.Jc[o:o + c.dim]
             ineq = slice(row_in, row_in + c.n_in)
-            C_local = np.zeros((c.n_in, c.dim))
+            C_local = self._contact_C[c.name]
+            C_local[:] = 0.0
             c.fill(st, tick, Jc, self.b[rows], C_local, self.l[ineq], self.u[ineq])
             self.C[ineq, force_cols] = C_local
             row_in += c.n_in
@@ -109,7 +113,7 @@ class QPFormulation:
                 self.A[rows, L.qdd] = Jc
                 self.A[:nv, force_cols] = -c.force_jacobian(st, Jc).T
             else:
-                self.A[rows, force_cols] = np.eye(c.dim)
+                self.A[rows, force_cols] = self._eye[c.dim]
                 self.b[rows] = 0.0
         for con in self.constraints:
             ineq = slice(row_in, row_in + con.n_in)

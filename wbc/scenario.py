@@ -61,7 +61,7 @@ class ContactScenario:
     description: str
     robot_name: str
     surface: Callable[[float], Surface]
-    contact_point: np.ndarray  # on the surface (m)
+    contact_point: np.ndarray  # on the surface (m): the tool centre's motion is centred one radius above it
     orientation: np.ndarray  # of the tool frame (WORLD)
     ik_guess: np.ndarray
     motion: Callable[[np.ndarray, float], Callable]
@@ -95,7 +95,8 @@ class ContactScenario:
             raise ValueError(f"unknown uncertainty {variant.uncertainty!r}; choose from {UNCERTAINTIES}")
         n = np.asarray(believed_surface.normal)
         centre = np.asarray(self.contact_point) + n * sim_robot.tool_radius
-        q0 = solve_ik(sim_robot.model, sim_robot.tool_frame, centre, self.orientation, q_init=self.ik_guess,
+        motion = self.motion(centre, variant.motion_rate)
+        q0 = solve_ik(sim_robot.model, sim_robot.tool_frame, motion(0.0)[0], self.orientation, q_init=self.ik_guess,
                       rows=list(self.ik_rows) if self.ik_rows is not None else None)
         base_force = self.force(duration)
         if variant.motion_only:
@@ -105,7 +106,7 @@ class ContactScenario:
         gains = dict(self.gains)
         if variant.force_feedback:
             gains.update(force_kp=FORCE_KP, force_ki=FORCE_KI)
-        task = HybridTask(robot=belief, surface=believed_surface, motion=self.motion(centre, variant.motion_rate),
+        task = HybridTask(robot=belief, surface=believed_surface, motion=motion,
                           orientation=self.orientation, normal_force=force, posture=q0, **gains)
         return sim_robot, task, q0
 

@@ -30,6 +30,7 @@ class RobotState:
         self.M = np.zeros((self.nv, self.nv))
         self.h = np.zeros(self.nv)
         self._zero = np.zeros(self.nv)
+        self._lower = np.tril_indices(self.nv, -1)  # pinocchio's CRBA fills the upper triangle only
         self._frame_index: dict[str, int] = {}
         self._frame_ids: list[int] = []
         self.J: list[np.ndarray] = []
@@ -74,7 +75,7 @@ class RobotState:
             self.J[k][:] = pin.getFrameJacobian(model, data, fid, LWA)
         pin.crba(model, data, self.q)
         self.M[:] = data.M
-        self.M[np.tril_indices(self.nv, -1)] = self.M.T[np.tril_indices(self.nv, -1)]
+        self.M[self._lower] = self.M.T[self._lower]
         self.h[:] = pin.nonLinearEffects(model, data, self.q, self.v)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
