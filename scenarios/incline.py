@@ -16,7 +16,7 @@ import pinocchio as pin
 
 import robots
 from wbc.reference import alternating_steps, sine_motion
-from wbc.scenario import ContactScenario, main as scenario_main
+from wbc.scenario import RAMP, ContactScenario, main as scenario_main
 
 ANGLE = 30.0  # degrees
 POINT = np.array([1.8, 0.0, -0.2])  # m, on the plane
@@ -43,7 +43,7 @@ SCENARIO = ContactScenario(
     orientation=TOOL_ORIENTATION,
     ik_guess=np.array([0.5, 0.5, 0.2]),
     ik_rows=(0, 2, 4),
-    motion=lambda centre, rate: sine_motion(centre, SLOPE, AMPLITUDE, FREQUENCY * rate),
+    motion=lambda centre, rate: sine_motion(centre, SLOPE, AMPLITUDE, FREQUENCY * rate, ramp=RAMP),
     force=lambda duration: alternating_steps(5.0, 15.0, 2.5, duration),
 )
 

@@ -18,7 +18,7 @@ import numpy as np
 
 import robots
 from wbc.reference import alternating_steps, sine_motion
-from wbc.scenario import ContactScenario, main as scenario_main
+from wbc.scenario import RAMP, ContactScenario, main as scenario_main
 
 WALL_X = 1.8  # m
 AMPLITUDE, FREQUENCY = 0.1, 0.5  # m, Hz
@@ -34,7 +34,7 @@ SCENARIO = ContactScenario(
     orientation=np.eye(3),
     ik_guess=np.array([0.8, -2.3, 1.5]),
     ik_rows=(0, 2, 4),
-    motion=lambda centre, rate: sine_motion(centre, [0, 0, 1], AMPLITUDE, FREQUENCY * rate),
+    motion=lambda centre, rate: sine_motion(centre, [0, 0, 1], AMPLITUDE, FREQUENCY * rate, ramp=RAMP),
     force=lambda duration: alternating_steps(FORCE_LOW, FORCE_HIGH, FORCE_PERIOD, duration),
 )
 

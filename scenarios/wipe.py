@@ -15,7 +15,7 @@ import numpy as np
 
 import robots
 from wbc.reference import circle_motion
-from wbc.scenario import ContactScenario, main as scenario_main
+from wbc.scenario import RAMP, ContactScenario, main as scenario_main
 
 TABLE_Z, MU = 0.2, 0.3  # m, -
 CENTRE = np.array([0.55, 0.0, TABLE_Z])  # m, on the table
@@ -32,7 +32,7 @@ SCENARIO = ContactScenario(
     contact_point=CENTRE,
     orientation=DOWN,
     ik_guess=np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, np.pi / 4]),
-    motion=lambda centre, rate: circle_motion(centre, [1, 0, 0], [0, 1, 0], RADIUS, FREQUENCY * rate),
+    motion=lambda centre, rate: circle_motion(centre, [1, 0, 0], [0, 1, 0], RADIUS, FREQUENCY * rate, ramp=RAMP),
     force=lambda duration: (lambda t: np.array([FORCE])),
 )
 

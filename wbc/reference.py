@@ -51,30 +51,48 @@ def as_force_reference(ref: Union[ForceReference, np.ndarray, list, tuple, float
     return ref
 
 
-def sine_motion(center, axis, amplitude: float, frequency: float) -> MotionReference:
-    """p(t) = center + amplitude sin(2π f t) axis (m, Hz), with its exact derivatives."""
+def ramped_phase(frequency: float, ramp: float = 0.0):
+    """Phase φ(t) (rad) of a periodic motion whose rate ramps from 0 to 2π f over ``ramp`` s:
+    φ̇ = ω (1 − cos(π t / ramp)) / 2 for t < ramp, then ω.  Returns t -> (φ, φ̇, φ̈), C¹ in φ̇."""
+    w = 2.0 * np.pi * frequency
+
+    def phase(t: float):
+        if ramp <= 0.0 or t >= ramp:
+            offset = 0.5 * w * ramp if ramp > 0.0 else 0.0
+            return offset + w * (t - max(ramp, 0.0)), w, 0.0
+        x = np.pi * t / ramp
+        return 0.5 * w * (t - ramp / np.pi * np.sin(x)), 0.5 * w * (1.0 - np.cos(x)), 0.5 * w * np.pi / ramp * np.sin(x)
+
+    return phase
+
+
+def sine_motion(center, axis, amplitude: float, frequency: float, ramp: float = 0.0) -> MotionReference:
+    """p(t) = center + amplitude sin(φ(t)) axis (m, Hz), φ from :func:`ramped_phase`, exact derivatives."""
     c = np.array(center, dtype=float)
     a = np.array(axis, dtype=float)
     a = a / np.linalg.norm(a)
-    w = 2.0 * np.pi * frequency
+    phase = ramped_phase(frequency, ramp)
 
     def ref(t: float):
-        s, co = np.sin(w * t), np.cos(w * t)
-        return c + amplitude * s * a, amplitude * w * co * a, -amplitude * w * w * s * a
+        ph, dph, ddph = phase(t)
+        s, co = np.sin(ph), np.cos(ph)
+        return c + amplitude * s * a, amplitude * co * dph * a, amplitude * (co * ddph - s * dph * dph) * a
 
     return ref
 
 
-def circle_motion(center, axis_u, axis_v, radius: float, frequency: float) -> MotionReference:
-    """p(t) = center + r (cos(2π f t) u + sin(2π f t) v) (m, Hz), with its exact derivatives."""
+def circle_motion(center, axis_u, axis_v, radius: float, frequency: float, ramp: float = 0.0) -> MotionReference:
+    """p(t) = center + r (cos φ u + sin φ v) (m, Hz), φ from :func:`ramped_phase`, exact derivatives."""
     c = np.array(center, dtype=float)
     u = np.array(axis_u, dtype=float) / np.linalg.norm(axis_u)
     v = np.array(axis_v, dtype=float) / np.linalg.norm(axis_v)
-    w = 2.0 * np.pi * frequency
+    phase = ramped_phase(frequency, ramp)
 
     def ref(t: float):
-        co, s = np.cos(w * t), np.sin(w * t)
-        return (c + radius * (co * u + s * v), radius * w * (-s * u + co * v), -radius * w * w * (co * u + s * v))
+        ph, dph, ddph = phase(t)
+        co, s = np.cos(ph), np.sin(ph)
+        radial, tangent = co * u + s * v, -s * u + co * v
+        return c + radius * radial, radius * dph * tangent, radius * (ddph * tangent - dph * dph * radial)
 
     return ref
 

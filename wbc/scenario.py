@@ -4,6 +4,7 @@ sensor or not).  The scripts in ``scenarios/`` configure one and call :func:`mai
 
 Metrics (computed from MuJoCo's data in the log, after ``settle`` seconds):
   force_rms_N      RMS of MuJoCo's normal contact force minus its reference (N);
+  peak_force_N     the largest normal force over the whole run, settle included (impacts) (N);
   motion_rms_m     RMS of the tool centre's distance to its reference, tangential part only (m);
   effort_Nm2s      ∫ ‖τ‖² dt of the applied torques;  peak_torque_Nm  max |τ_i| commanded;
   torque_violation fraction of ticks with a commanded |τ_i| beyond its limit (MuJoCo clamps it);
@@ -36,6 +37,7 @@ MASS_SPREAD = 0.2  # ±20 % link masses
 PAYLOAD_KG = 0.5  # unknown point mass at the tool
 SURFACE_ERROR_M = 0.005  # the real surface is 5 mm farther than the controller believes
 FORCE_KP, FORCE_KI = 0.5, 20.0  # PI on the measured force when the force sensor is used
+RAMP = 0.3  # s: periodic motions start at rest and reach their rate over this time (within the settle)
 
 
 @dataclass(frozen=True)
@@ -130,6 +132,7 @@ class ContactScenario:
         mu = robot.surfaces[0].mu
         return {
             "force_rms_N": metrics.rms(fn[m] - log.references["force"][m, 0]),
+            "peak_force_N": float(np.max(fn)) if fn.size else float("nan"),
             "motion_rms_m": float(np.sqrt(np.mean(np.sum(tangential[m] ** 2, axis=1)))),
             "effort_Nm2s": metrics.effort(log, m),
             "peak_torque_Nm": metrics.peak_torque(log, m),
@@ -158,7 +161,7 @@ class ContactScenario:
                 "coupling_motion_to_force_N": metrics.rms(f_a[m] - f_c[m])}
 
 
-COLUMNS = ("force_rms_N", "motion_rms_m", "effort_Nm2s", "peak_torque_Nm", "torque_violation", "cone_violation",
+COLUMNS = ("force_rms_N", "peak_force_N", "motion_rms_m", "effort_Nm2s", "peak_torque_Nm", "torque_violation", "cone_violation",
            "contact_loss", "failed_ticks", "mean_tick_us")
 COUPLING_COLUMNS = ("coupling_force_to_motion_m", "coupling_motion_to_force_N")
 

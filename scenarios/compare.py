@@ -1,0 +1,77 @@
+"""The flagship comparison: every controller on the wall and wipe scenarios, with the decoupling pairs.
+
+For each scenario: one table (rows: controllers; columns: force and motion errors, effort, peak torque,
+torque-limit and friction-cone violations, contact loss, and the review's two coupling measures), the
+motion-only effort (``--profile motion_only``, where the review makes its torque claim), a JSON file
+with every number, and PNG plots of force and motion against their references and of the torque norms.
+
+    python scenarios/compare.py                      # writes results/compare.json and results/*.png
+    python scenarios/compare.py --scenarios wall --controller qp,khatib,aghili --duration 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import time
+from pathlib import Path
+
+from wbc.experiment import format_table, progress, selected_controllers, write_json
+from wbc.scenario import COLUMNS, COUPLING_COLUMNS, Variant, plot_scenario
+
+HERE = Path(__file__).resolve().parent
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(f"scenario_{name}", HERE / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.SCENARIO
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--controller", default="all", help="'all' or a comma-separated list")
+    parser.add_argument("--scenarios", default="wall,wipe")
+    parser.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run")
+    parser.add_argument("--out", default="results", help="folder for compare.json and the plots")
+    args = parser.parse_args(argv)
+    names = selected_controllers(args.controller)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    report = {}
+    start = time.perf_counter()
+    for scenario_name in args.scenarios.split(","):
+        scenario = load(scenario_name)
+        rows, logs = {}, {}
+        for i, name in enumerate(names, 1):
+            progress(f"[{scenario_name} {i}/{len(names)}] {name}: nominal, force changed, motion changed, "
+                     f"motion only ({time.perf_counter() - start:.0f} s so far)")
+            try:
+                metrics, log = scenario.simulate(name, Variant(), args.duration)
+            except ValueError as exc:
+                progress(f"    {name} cannot run here: {exc}")
+                rows[name] = {"refused": str(exc)}
+                continue
+            metrics.update(scenario.coupling(name, args.duration, nominal=log))
+            motion_only, _ = scenario.simulate(name, Variant(motion_only=True), args.duration)
+            metrics["motion_only_effort_Nm2s"] = motion_only["effort_Nm2s"]
+            metrics["motion_only_force_N"] = motion_only["force_rms_N"]
+            rows[name], logs[name] = metrics, log
+        report[scenario_name] = rows
+        columns = COLUMNS[:-1] + COUPLING_COLUMNS + ("motion_only_effort_Nm2s",)
+        print(format_table(f"\n{scenario_name}: {args.duration:g} s per run, metrics after {scenario.settle} s "
+                           f"(MuJoCo's forces and positions)", {k: v for k, v in rows.items() if "refused" not in v},
+                           columns))
+        for name, r in rows.items():
+            if "refused" in r:
+                print(f"{name}: refused: {r['refused']}")
+        if logs:
+            plot_scenario(scenario, logs, str(out / f"{scenario_name}.png"))
+    write_json(str(out / "compare.json"), report)
+    progress(f"wrote {out / 'compare.json'} and the plots in {out}/ ({time.perf_counter() - start:.0f} s)")
+    return report
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,50 @@
+"""The comparison scenarios run end to end with the QP and meet coarse physical expectations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.scenario_loader import load_scenario
+from wbc.scenario import Variant
+
+incline = load_scenario("incline").SCENARIO
+wipe = load_scenario("wipe").SCENARIO
+wall = load_scenario("wall").SCENARIO
+
+
+def test_simulated_coulomb_friction_opposes_sliding_with_ratio_mu():
+    """On the incline, while the tool slides faster than 5 cm/s, MuJoCo's force on it has ‖f_t‖ = μ f_n
+    and points against the sliding velocity."""
+    _, log = incline.simulate("qp", Variant(), 1.5)
+    n = np.asarray(incline.surface(0.0).normal)
+    t = incline.surface(0.0).rotation[:, 0]
+    v_t = np.gradient(log.tool @ t, log.t)
+    sliding = np.abs(v_t) > 0.05
+    f = log.measured["tool"][sliding]
+    ratio = -(f @ t) * np.sign(v_t[sliding]) / (f @ n)
+    assert sliding.sum() > 300
+    np.testing.assert_allclose(ratio, 0.5, atol=0.02)
+
+
+@pytest.mark.parametrize("scenario", [incline, wipe], ids=["incline", "wipe"])
+def test_qp_tracks_force_and_motion(scenario):
+    metrics, _ = scenario.simulate("qp", Variant(), 1.5)
+    assert metrics["force_rms_N"] < 1.0
+    assert metrics["motion_rms_m"] < 3e-3
+    assert metrics["contact_loss"] == 0.0 and metrics["failed_ticks"] == 0
+    assert metrics["torque_violation"] == 0.0
+
+
+def test_variants_change_what_they_say():
+    """The force-changed run presses 5 N harder; the payload run is heavier in MuJoCo only."""
+    _, task, _ = wall.build(Variant(force_offset=5.0), 2.0)
+    _, nominal, _ = wall.build(Variant(), 2.0)
+    assert task.normal_force(0.1)[0] == nominal.normal_force(0.1)[0] + 5.0
+    sim, task, _ = wall.build(Variant(uncertainty="payload"), 2.0)
+    assert sim.mj_model.body_mass.sum() == pytest.approx(3.5)
+    assert sum(i.mass for i in task.robot.model.inertias) == pytest.approx(3.0)
+    sim, task, q0 = wall.build(Variant(uncertainty="surface"), 2.0)
+    assert sim.surfaces[0].point[0] - task.surface.point[0] == pytest.approx(0.005)
+    sim, task, _ = wall.build(Variant(uncertainty="masses"), 2.0)
+    assert [i.mass for i in task.robot.model.inertias][1:] == pytest.approx([1.2, 0.8, 1.2])
