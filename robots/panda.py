@@ -4,7 +4,9 @@ The URDF is the one source of both models.  The two finger joints are locked (pi
 the joints are removed from the MuJoCo model, which welds the fingers to the hand), so the robot has the 7
 arm joints.  The tool is a sphere of radius 1.5 cm centred 0.22 m along panda_link7's z axis (1 cm beyond
 the hand's TCP); its centre is the frame ``tool``.  Torque limits are the URDF's efforts
-(87 N m on joints 1-4, 12 N m on joints 5-7).  Only the tool sphere collides with the scene.
+(87 N m on joints 1-4, 12 N m on joints 5-7).  A second contact point, the frame ``forearm``, is the
+centre of a 2 cm pad sphere under the forearm (panda_link5, at FOREARM_OFFSET), for tasks where the arm
+rests on an edge.  Only the tool sphere and the forearm pad collide with the scene.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from robots.scene import Surface
 SIM_TIMESTEP = 0.0005  # s; two physics steps per 1 kHz control tick
 TOOL_OFFSET = np.array([0.0, 0.0, 0.22])  # tool centre in panda_link7's frame (m)
 TOOL_RADIUS = 0.015
+FOREARM_OFFSET = np.array([0.08, 0.0, -0.18])  # pad centre in panda_link5's frame (m)
+FOREARM_RADIUS = 0.02
 Q0 = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, np.pi / 4])
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 
@@ -65,6 +69,9 @@ def panda(surfaces: tuple[Surface, ...] = (), q0=Q0) -> Robot:
     model = pin.buildReducedModel(full, locked, pin.neutral(full))
     j7 = model.getJointId("panda_joint7")
     model.addFrame(pin.Frame("tool", j7, pin.SE3(np.eye(3), TOOL_OFFSET), pin.FrameType.OP_FRAME))
+    link5 = model.frames[model.getFrameId("panda_link5")]
+    model.addFrame(pin.Frame("forearm", link5.parentJoint, link5.placement * pin.SE3(np.eye(3), FOREARM_OFFSET),
+                             pin.FrameType.OP_FRAME))
 
     for j in list(spec.joints):
         if j.name.startswith("panda_finger_joint"):
@@ -79,7 +86,14 @@ def panda(surfaces: tuple[Surface, ...] = (), q0=Q0) -> Robot:
     g.name, g.type, g.size, g.pos = "tool_tip", mujoco.mjtGeom.mjGEOM_SPHERE, [TOOL_RADIUS, 0, 0], TOOL_OFFSET
     g.mass = 0.0
     g.rgba = [0.9, 0.3, 0.1, 1.0]
-    only_contact_geoms_collide(spec, ("tool_tip",))
+    body5 = spec.body("panda_link5")
+    site = body5.add_site()
+    site.name, site.pos = "forearm", FOREARM_OFFSET
+    g = body5.add_geom()
+    g.name, g.type, g.size, g.pos = "forearm_pad", mujoco.mjtGeom.mjGEOM_SPHERE, [FOREARM_RADIUS, 0, 0], FOREARM_OFFSET
+    g.mass = 0.0
+    g.rgba = [0.9, 0.6, 0.1, 1.0]
+    only_contact_geoms_collide(spec, ("tool_tip", "forearm_pad"))
     add_surfaces(spec, tuple(surfaces))
     limits = np.array(model.effortLimit, dtype=float)
     add_motors(spec, ARM_JOINTS, limits)
@@ -87,5 +101,5 @@ def panda(surfaces: tuple[Surface, ...] = (), q0=Q0) -> Robot:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     mj_model = spec.compile()
     return Robot(name="panda", model=model, mj_model=mj_model, q0=np.asarray(q0, dtype=float), tool_frame="tool",
-                 tool_radius=TOOL_RADIUS, contact_frames=("tool",), contact_geoms=("tool_tip",),
+                 tool_radius=TOOL_RADIUS, contact_frames=("tool", "forearm"), contact_geoms=("tool_tip", "forearm_pad"),
                  surfaces=tuple(surfaces), torque_limits=limits, source=text, plane=None, joint_names=ARM_JOINTS)

@@ -22,6 +22,27 @@ from robots.scene import Surface
 from wbc.reference import ForceReference, MotionReference, as_force_reference, as_motion_reference
 
 
+@dataclass(frozen=True)
+class ExtraContact:
+    """A contact of the robot away from the tool (e.g. the forearm resting on an edge).
+
+    Attributes:
+        name: contact name (forces and measurements are keyed by it).
+        frame: the robot frame at the contact point (the centre of a contact sphere).
+        geom: the MuJoCo geom that touches (its force is measured).
+        surface: the surface it rests on; frictionless surfaces give a normal-only contact.
+        radius: frame-to-surface distance at contact (m).
+        normal_force: the normal force on the robot the controllers that command it should apply (N), of t.
+    """
+
+    name: str
+    frame: str
+    geom: str
+    surface: Surface
+    radius: float
+    normal_force: ForceReference
+
+
 @dataclass
 class HybridTask:
     """Motion of the tool in the free directions, a held orientation, a normal force on ``surface``.
@@ -36,6 +57,7 @@ class HybridTask:
         force_kp, force_ki: PI gains on the measured force (dimensionless, 1/s); 0, 0 = feed-forward.
         posture: joint configuration the redundancy (null space) is pulled to; posture_kp its gain (1/s²).
         contact_kd: damping of the contact-velocity drift stabilisation (1/s).
+        extra_contacts: contacts away from the tool (``ExtraContact``); the selection-matrix laws refuse them.
         sliding: on a surface with friction, the tool slides: the QP's contact models kinetic friction
             (a sliding ``PointContact``, force f_n (n − μ ŝ)); otherwise it is a sticking contact with
             friction-cone rows.  The closed-form laws use the normal row only either way.
@@ -56,6 +78,7 @@ class HybridTask:
     posture_kp: float = 25.0
     contact_kd: float = 0.0
     sliding: bool = True
+    extra_contacts: tuple = ()
 
     def __post_init__(self) -> None:
         self.motion = as_motion_reference(self.motion, 3, "hybrid task motion")
@@ -109,6 +132,21 @@ class HybridTask:
         return PointContact.on_surface("tool", self.tool_frame, self.surface, plane=self.robot.plane,
                                        offset=self.robot.tool_radius, **kwargs)
 
+    def extra_point_contacts(self) -> list:
+        """The ``tasks.PointContact`` of every extra contact (normal-only on a frictionless surface)."""
+        from tasks.point_contact import PointContact
+
+        return [PointContact.on_surface(c.name, c.frame, c.surface, plane=self.robot.plane, offset=c.radius,
+                                        kd=self.contact_kd, sliding=self.sliding and c.surface.mu > 0)
+                for c in self.extra_contacts]
+
+    @property
+    def contact_geoms(self) -> dict[str, str]:
+        """Contact name -> MuJoCo geom whose force is measured (the tool's and the extra contacts')."""
+        geoms = {"tool": self.robot.contact_geoms[0]} if self.surface is not None else {}
+        geoms.update({c.name: c.geom for c in self.extra_contacts})
+        return geoms
+
     def task_reference(self, t: float, oMf: pin.SE3):
         """(error e, velocity reference ẏ_ref, acceleration reference ÿ_ref) in task coordinates at t.
 
@@ -144,6 +182,10 @@ def build_qp(task: HybridTask, solver: str = "proxsuite", dt: float = 1e-3, forc
         else:
             ref = task.normal_force
         pieces.append(ContactForceTask(contact, ref, kp=task.force_kp, ki=task.force_ki, weight=force_weight))
+        for extra, point in zip(task.extra_contacts, task.extra_point_contacts()):
+            contacts.append(point)
+            pieces.append(ContactForceTask(point, extra.normal_force, kp=task.force_kp, ki=task.force_ki,
+                                           weight=force_weight, name=f"force_task[{extra.name}]"))
     else:
         axes, lin_mask = np.eye(3), (1, 1, 1)
     if robot.plane is not None:  # in-plane axes only: the tangent in the plane and the rotation about y

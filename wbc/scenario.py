@@ -74,32 +74,35 @@ class ContactScenario:
     motion_only_force: float = 2.0  # N (1 N chatters off the wall 1.6 % of the time on the wall scenario)
     gains: dict = field(default_factory=dict)
     robot_params: dict = field(default_factory=dict)
+    #: contacts away from the tool, placed from the start configuration: (robot, q0) -> ExtraContacts
+    extra: Callable[[Robot, np.ndarray], tuple] | None = None
 
     # -- building --------------------------------------------------------------------------------------
     def build(self, variant: Variant = Variant(), duration: float | None = None):
         """(simulated robot, hybrid task the controller is built from, start configuration)."""
+        if variant.uncertainty not in UNCERTAINTIES:
+            raise ValueError(f"unknown uncertainty {variant.uncertainty!r}; choose from {UNCERTAINTIES}")
         duration = self.duration if duration is None else duration
         believed_surface = self.surface(0.0)
+        nominal = robots.load(self.robot_name, surfaces=(believed_surface,), **self.robot_params)
+        n = np.asarray(believed_surface.normal)
+        centre = np.asarray(self.contact_point) + n * nominal.tool_radius
+        motion = self.motion(centre, variant.motion_rate)
+        q0 = solve_ik(nominal.model, nominal.tool_frame, motion(0.0)[0], self.orientation, q_init=self.ik_guess,
+                      rows=list(self.ik_rows) if self.ik_rows is not None else None)
+        extras = () if self.extra is None else tuple(self.extra(nominal, q0))
+        others = tuple(c.surface for c in extras)
         true_offset = SURFACE_ERROR_M if variant.uncertainty == "surface" else 0.0
-        sim_robot = robots.load(self.robot_name, surfaces=(self.surface(true_offset),), **self.robot_params)
-        belief = sim_robot
-        if variant.uncertainty == "surface":
-            belief = believed_robot(sim_robot, surfaces=(believed_surface,))
-        elif variant.uncertainty == "masses":
-            factors = alternating_factors(sim_robot.model.njoints - 1, MASS_SPREAD)
-            belief = believed_robot(sim_robot, model=scale_link_masses(sim_robot.model, factors))
-        elif variant.uncertainty == "payload":  # a point mass at the tool, in MuJoCo only
+        sim_robot = robots.load(self.robot_name, surfaces=(self.surface(true_offset),) + others, **self.robot_params)
+        model = None
+        if variant.uncertainty == "masses":
+            model = scale_link_masses(sim_robot.model, alternating_factors(sim_robot.model.njoints - 1, MASS_SPREAD))
+        belief = believed_robot(sim_robot, model=model, surfaces=(believed_surface,) + others)
+        if variant.uncertainty == "payload":  # a point mass at the tool, in MuJoCo only
             mj = sim_robot.mj_model
             site = mj.site(sim_robot.tool_frame)
             body = mj.body(int(site.bodyid[0])).name
             sim_robot = dataclasses.replace(sim_robot, mj_model=add_payload(mj, body, site.pos, PAYLOAD_KG))
-        elif variant.uncertainty != "none":
-            raise ValueError(f"unknown uncertainty {variant.uncertainty!r}; choose from {UNCERTAINTIES}")
-        n = np.asarray(believed_surface.normal)
-        centre = np.asarray(self.contact_point) + n * sim_robot.tool_radius
-        motion = self.motion(centre, variant.motion_rate)
-        q0 = solve_ik(sim_robot.model, sim_robot.tool_frame, motion(0.0)[0], self.orientation, q_init=self.ik_guess,
-                      rows=list(self.ik_rows) if self.ik_rows is not None else None)
         base_force = self.force(duration)
         if variant.motion_only:
             force = lambda t: np.array([self.motion_only_force])  # noqa: E731
@@ -108,8 +111,8 @@ class ContactScenario:
         gains = dict(self.gains)
         if variant.force_feedback:
             gains.update(force_kp=FORCE_KP, force_ki=FORCE_KI)
-        task = HybridTask(robot=belief, surface=believed_surface, motion=motion,
-                          orientation=self.orientation, normal_force=force, posture=q0, **gains)
+        task = HybridTask(robot=belief, surface=believed_surface, motion=motion, orientation=self.orientation,
+                          normal_force=force, posture=q0, extra_contacts=extras, **gains)
         return sim_robot, task, q0
 
     # -- running ---------------------------------------------------------------------------------------
@@ -118,7 +121,7 @@ class ContactScenario:
         duration = self.duration if duration is None else duration
         sim_robot, task, q0 = self.build(variant, duration)
         ctrl = make_controller(controller, task, solver=solver)
-        log = run(ctrl, sim_robot, duration, q0, contacts={"tool": "tool_tip"}, on_tick=on_tick,
+        log = run(ctrl, sim_robot, duration, q0, contacts=task.contact_geoms, on_tick=on_tick,
                   force_feedback=variant.force_feedback,
                   references={"force": task.normal_force, "position": lambda t: task.motion(t)[0]})
         return self.evaluate(log, task, sim_robot), log
@@ -130,7 +133,13 @@ class ContactScenario:
         err = log.tool - log.references["position"]
         tangential = err - np.outer(err @ n, n)
         mu = robot.surfaces[0].mu
-        return {
+        extra = {}
+        for c in task.extra_contacts:
+            f_c = metrics.normal_force(log, c.name, c.surface.normal)
+            ref = np.array([np.atleast_1d(c.normal_force(tt))[0] for tt in log.t])
+            extra[f"{c.name}_force_rms_N"] = metrics.rms(f_c[m] - ref[m])
+            extra[f"{c.name}_contact_loss"] = metrics.contact_loss(log, c.name, m)
+        return extra | {
             "force_rms_N": metrics.rms(fn[m] - log.references["force"][m, 0]),
             "peak_force_N": float(np.max(fn)) if fn.size else float("nan"),
             "motion_rms_m": float(np.sqrt(np.mean(np.sum(tangential[m] ** 2, axis=1)))),
@@ -203,6 +212,8 @@ def main(scenario: ContactScenario, argv=None) -> dict:
 
     results, logs = run_each(names, one)
     columns = COLUMNS + (COUPLING_COLUMNS if args.coupling else ())
+    extra_columns = {k for r in results.values() for k in r if k.endswith(("_force_rms_N", "_contact_loss"))}
+    columns = columns + tuple(sorted(extra_columns - set(columns)))
     title = (f"{scenario.name}: {args.duration:g} s, profile {args.profile}, uncertainty {args.uncertainty}, "
              f"force {'feedback' if args.force_feedback else 'feed-forward'} (metrics after {scenario.settle} s)")
     print(format_table(title, {k: v for k, v in results.items() if "refused" not in v}, columns))
@@ -227,3 +238,4 @@ def plot_scenario(scenario: ContactScenario, logs: dict[str, RunLog], path: str)
               force=lambda lg: (metrics.normal_force(lg, "tool", n), lg.references["force"][:, 0]),
               motion=lambda lg: (lg.tool @ t1, lg.references["position"] @ t1),
               motion_label="tool along the surface tangent (m)")
+
