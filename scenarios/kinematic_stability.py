@@ -59,9 +59,17 @@ def build_laws(robot, q_ref: np.ndarray, kp: float, kv: float) -> dict:
 def analyse(law, q: np.ndarray, kp: float, kv: float) -> tuple[float, float, np.ndarray]:
     """(largest real part of the active modes (1/s), μ = tr(M⁻¹G), the active modes) at rest at q."""
     d = law.tick_data(q, np.zeros(law.nv), 0.0, {})
-    G = law.error_map(d) @ d.J
+    try:
+        G = law.error_map(d) @ d.J
+    except np.linalg.LinAlgError:  # Raibert–Craig at a singular arm: J⁻¹ does not exist
+        return float("nan"), float("nan"), np.zeros(0)
     modes = active_modes(d.M, G, kp, kv)
     return float(np.max(modes.real)), trace_mode(d.M, G), modes
+
+
+def _num(x) -> float | None:
+    """A float for the JSON, None where the law is undefined (a singular arm)."""
+    return None if not np.isfinite(x) else float(x)
 
 
 def grid_axes(step: float, margin: float, at=None):
@@ -84,19 +92,20 @@ def stability_map(robot, kp: float, kv: float, step: float = 5.0, margin: float 
         for i, a in enumerate(q1s):
             for j, b in enumerate(q2s):
                 values[i, j], mus[i, j], _ = analyse(law, np.deg2rad([a, b]), kp, kv)
-        flat = np.argsort(values, axis=None)[::-1]
+        flat = np.argsort(np.where(np.isnan(values), -np.inf, values), axis=None)[::-1]
         worst = []
         for idx in flat[:5]:
             i, j = np.unravel_index(idx, values.shape)
-            worst.append({"q_deg": [float(q1s[i]), float(q2s[j])], "largest_real_part": float(values[i, j]),
-                          "trace_Minv_G": float(mus[i, j])})
+            worst.append({"q_deg": [float(q1s[i]), float(q2s[j])], "largest_real_part": _num(values[i, j]),
+                          "trace_Minv_G": _num(mus[i, j])})
         i, j = np.unravel_index(flat[0], values.shape)
         out[name] = {
-            "largest_real_part": float(values[i, j]),
+            "largest_real_part": _num(values[i, j]),
             "at_q": [float(q1s[i]), float(q2s[j])],
             "grid": {"q1_deg": q1s.tolist(), "q2_deg": q2s.tolist(), "step_deg": step, "singularity_margin_deg": margin,
                      "points": int(values.size), "unstable_points": int(np.sum(values > 0)),
-                     "largest_real_part": values.tolist()},
+                     "singular_points": int(np.sum(np.isnan(values))),
+                     "largest_real_part": [[_num(x) for x in row] for row in values]},
             "worst_cases": worst,
             "kp": kp, "kv": kv, "units": {"largest_real_part": "1/s", "angles": "deg", "kp": "N m/rad", "kv": "N m s/rad"},
         }
@@ -123,6 +132,10 @@ def simulate(robot, q_deg, kp: float, kv: float, duration: float = 1.0, perturba
     return res
 
 
+def _fmt(x) -> str:
+    return "singular" if x is None else f"{x:+.4g}"
+
+
 def plot(result: dict, path: str, demo_q=None) -> None:
     import matplotlib
 
@@ -135,6 +148,12 @@ def plot(result: dict, path: str, demo_q=None) -> None:
         g = r["grid"]
         v = np.array(g["largest_real_part"], dtype=float)
         q1, q2 = np.array(g["q1_deg"]), np.array(g["q2_deg"])
+        if len(q2) > 1:  # show the skipped band about the singular arm (Q2 = 0, ±180) as blank
+            full = np.arange(-180.0, 180.0, g["step_deg"])
+            vf = np.full((len(q1), len(full)), np.nan)
+            for j, b in enumerate(q2):
+                vf[:, int(np.argmin(np.abs(full - b)))] = v[:, j]
+            q2, v = full, vf
         lim = max(1.0, float(np.nanmax(np.abs(v))))
         im = ax.pcolormesh(q2, q1, v, cmap="coolwarm", norm=SymLogNorm(linthresh=1.0, vmin=-lim, vmax=lim), shading="nearest")
         if v.shape[0] > 1 and v.shape[1] > 1 and np.nanmax(v) > 0 > np.nanmin(v):
@@ -175,12 +194,15 @@ def main(argv=None) -> dict:
           f"configurations ({elapsed:.1f} s)")
     for name, r in result.items():
         g = r["grid"]
-        print(f"\n{name}: largest real part {r['largest_real_part']:+.4g} 1/s at Q = ({r['at_q'][0]:.1f}, "
+        print(f"\n{name}: largest real part {_fmt(r['largest_real_part'])} 1/s at Q = ({r['at_q'][0]:.1f}, "
               f"{r['at_q'][1]:.1f}) deg; {g['unstable_points']}/{g['points']} configurations with Re s > 0")
         for w in r["worst_cases"]:
-            print(f"    Q = ({w['q_deg'][0]:7.1f}, {w['q_deg'][1]:7.1f}) deg   max Re s = {w['largest_real_part']:+10.4g} 1/s"
-                  f"   tr(M⁻¹G) = {w['trace_Minv_G']:+.4g} 1/(kg m²)")
+            print(f"    Q = ({w['q_deg'][0]:7.1f}, {w['q_deg'][1]:7.1f}) deg   max Re s = {_fmt(w['largest_real_part']):>10s} 1/s"
+                  f"   tr(M⁻¹G) = {_fmt(w['trace_Minv_G'])} 1/(kg m²)")
     demo_q = result["raibert_craig"]["at_q"]
+    if result["raibert_craig"]["largest_real_part"] is None:
+        print("\nRaibert–Craig is undefined there (J singular): no MuJoCo run")
+        args.no_sim = True
     if not args.no_sim:
         sim = simulate(robot, demo_q, args.kp, args.kv, args.duration, args.perturbation)
         print(f"\nMuJoCo, free space, from Q = ({demo_q[0]:.1f}, {demo_q[1]:.1f}) deg + {args.perturbation} rad, "

@@ -157,10 +157,14 @@ def test_refusals():
     # projector laws accept both (those that command forces need a reference for the extra contact)
     for name in PROJECTOR_LAWS:
         make_controller(name, task, contacts=[elbow], force_references={"elbow": 1.0})
-        make_controller(name, task, contacts=[task.contact(), elbow], force_references={"elbow": 1.0})
+        if name == "mistry_righetti":  # two tangential task rows, one joint direction left: Λ_c singular
+            with pytest.raises(ValueError, match="singular"):
+                make_controller(name, task, contacts=[task.contact(), elbow], force_references={"elbow": 1.0})
+        else:
+            make_controller(name, task, contacts=[task.contact(), elbow], force_references={"elbow": 1.0})
     for name in ("west_asada", "aghili_force", "mistry_righetti"):
         with pytest.raises(ValueError, match="no force reference"):
-            make_controller(name, task, contacts=[task.contact(), elbow])
+            make_controller(name, task, contacts=[elbow])
     # projector laws need a contact
     p, R = tool_pose(robot, q)
     free = wbc.HybridTask(robot, None, p, R)
@@ -215,3 +219,42 @@ def test_force_pi_integrator():
     assert r.forces["tool"][0] == pytest.approx(10.0, abs=1e-12)
     r = law.compute(q, v, t)  # no measurement: feed-forward
     assert r.forces["tool"][0] == pytest.approx(10.0, abs=1e-12)
+
+
+def test_kinematic_laws_joint_gain_inertia():
+    task, q, v, t = contact_case("planar_3r", np.random.default_rng(5))
+    M = pin.crba(task.robot.model, task.robot.model.createData(), task.posture)
+    for name in ("raibert_craig", "fisher_mujtaba", "west_asada"):
+        law = make_controller(name, task)
+        np.testing.assert_allclose(law.inertia, np.full(3, np.mean(np.diag(M))))  # the cap does not bind here
+        np.testing.assert_allclose(make_controller(name, task, inertia=2.0).inertia, np.full(3, 2.0))
+        np.testing.assert_allclose(make_controller(name, task, inertia=[1.0, 2.0, 3.0]).inertia, [1.0, 2.0, 3.0])
+        with pytest.raises(ValueError, match="inertia"):
+            make_controller(name, task, inertia=-1.0)
+    task.kd = task.kd_rot = 1000.0  # now the lightest joint's sampled damping limit binds
+    law = make_controller("fisher_mujtaba", task)
+    np.testing.assert_allclose(law.inertia, np.full(3, np.min(np.diag(M)) / (1000.0 * 1e-3)))
+
+
+def test_extra_contacts_of_the_task():
+    """``HybridTask.extra_contacts`` (contacts away from the tool) are modelled by the projector laws,
+    with their force references, and refused by the selection-matrix laws."""
+    ExtraContact = getattr(wbc.hybrid, "ExtraContact", None)
+    if ExtraContact is None:
+        pytest.skip("this HybridTask has no extra contacts")
+    rng = np.random.default_rng(6)
+    task, q, v, t = contact_case("planar_3r", rng, force=12.0)
+    floor = robots.scene.Surface("floor", (0.0, 0.0, -5.0), (0.0, 0.0, 1.0))
+    task.extra_contacts = (ExtraContact(name="elbow", frame="link3", geom="rod3", surface=floor, radius=0.0,
+                                        normal_force=lambda s: np.array([7.0])),)
+    for name in SELECTION_LAWS:
+        with pytest.raises(ValueError, match="2 contacts"):
+            make_controller(name, task)
+    law = make_controller("aghili_force", task)
+    assert [c.name for c in law.contacts] == ["tool", "elbow"]
+    tau, qdd, lam, d = law.evaluate(q, v, t)
+    M, h, _, _ = dynamics(task.robot, q, v)
+    qdd_o, lam_o = kkt(M, h, tau, d.Jc, d.b_c)
+    np.testing.assert_allclose(lam_o, [12.0, 7.0], atol=1e-9 * 100)
+    r = make_controller("qr_id", task).compute(q, v, t)
+    assert r.ok and set(r.forces) == {"tool", "elbow"}

@@ -46,7 +46,6 @@ from typing import Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg as sla
 
 from wbc.controller import ControlResult, Controller, Status
 from wbc.hybrid import HybridTask
@@ -101,8 +100,8 @@ class TickData:
         return self._proj
 
     def M_solve(self, B: np.ndarray) -> np.ndarray:
-        """M⁻¹ B by Cholesky."""
-        return sla.cho_solve(sla.cho_factor(self.M), B)
+        """M⁻¹ B (a linear solve)."""
+        return np.linalg.solve(self.M, B)
 
 
 class HybridLaw(Controller):
@@ -115,7 +114,9 @@ class HybridLaw(Controller):
             its surface, modelled frictionless (basis [n]; friction is a disturbance to every law here), or
             none in free space.  ``contacts=()`` with a surface gives a selection-matrix law that uses the
             surface only to define S (a virtual constraint, e.g. the kinematic-stability study).
-        force_references: force references (contact basis, N) for contacts other than the tool's.
+        force_references: force references (contact basis, N) for contacts other than the tool's (default:
+            the ``normal_force`` of the task's ``extra_contacts``, which the default contacts include,
+            frictionless and normal-only like the tool's).
         integral_limit: clamp of the force integral (N s).
     """
 
@@ -165,8 +166,13 @@ class HybridLaw(Controller):
         self.posture_kp = float(task.posture_kp)
         self.posture_kd = 2.0 * np.sqrt(self.posture_kp)
 
+        extra = tuple(getattr(task, "extra_contacts", ()))
+        refs_in = dict(force_references or {})
         if contacts is None:
             contacts = [] if task.surface is None else [task.contact(mu=0.0, sliding=False)]
+            contacts += [self._extra_point_contact(c) for c in extra]
+            for c in extra:
+                refs_in.setdefault(c.name, c.normal_force)
         self.contacts = list(contacts)
         names = [c.name for c in self.contacts]
         if len(set(names)) != len(names):
@@ -184,8 +190,8 @@ class HybridLaw(Controller):
             self._check_selection_contacts()
         self._refs = {}
         for c in self.contacts:
-            if force_references is not None and c.name in force_references:
-                self._refs[c.name] = as_force_reference(force_references[c.name], c.dim, f"{self.name}: force of {c.name!r}")
+            if c.name in refs_in:
+                self._refs[c.name] = as_force_reference(refs_in[c.name], c.dim, f"{self.name}: force of {c.name!r}")
             elif c.name == TOOL_CONTACT and task.surface is not None:
                 if c.dim == 1:
                     self._refs[c.name] = task.normal_force
@@ -197,9 +203,15 @@ class HybridLaw(Controller):
             else:
                 self._refs[c.name] = (lambda d: lambda t: np.zeros(d))(c.dim)
         self.integral = {c.name: np.zeros(c.dim) for c in self.contacts}
-        self._inertia_scale = None
 
     # ------------------------------------------------------------------ construction helpers
+    def _extra_point_contact(self, extra):
+        """A ``HybridTask.extra_contacts`` entry as a frictionless, normal-only point contact."""
+        from tasks.point_contact import PointContact
+
+        return PointContact.on_surface(extra.name, extra.frame, extra.surface, plane=self.robot.plane, mu=0.0,
+                                       offset=extra.radius, kd=self.task.contact_kd, sliding=False)
+
     def _check_selection_contacts(self) -> None:
         if self.task.surface is None and self.contacts:
             raise ValueError(f"{self.name}: a selection-matrix law needs the task's surface to define S")
@@ -215,15 +227,28 @@ class HybridLaw(Controller):
                 raise ValueError(f"{self.name}: contact {c.name!r} must be the frictionless normal contact of the task "
                                  "surface (basis [n]); S selects the normal direction only")
 
-    def inertia_scale(self) -> float:
-        """A scalar inertia (kg m²): the mean diagonal of M at the task posture.  The kinematic laws
-        (Raibert–Craig, Fisher–Mujtaba, West–Asada) multiply their task-space gains by it to get
-        joint-space torque gains (N m/rad)."""
-        if self._inertia_scale is None:
+    def joint_gain_inertia(self, inertia=None) -> np.ndarray:
+        """The inertia μ̄ (kg m², as n equal values unless given per joint) that turns the task-space gains of
+        the kinematic laws (Raibert–Craig, Fisher–Mujtaba, West–Asada) into joint-space torque gains
+        μ̄ K (N m/rad): ``inertia`` if given (scalar or one value per joint), else a scalar — the scalar
+        gains of An & Hollerbach 1987, for which Fisher–Mujtaba's form is stable — equal to the mean
+        diagonal of M at the task posture, capped at m_min / (K_d dt) (m_min the smallest diagonal entry)
+        so that the damping of the lightest joint stays within what the sampled loop supports.  (On the
+        Panda, per-joint gains diag(M) K make the Fisher–Mujtaba loop diverge, and the uncapped mean makes
+        the wrist chatter; the cap binds there, not on the planar arms.)"""
+        if inertia is None:
             data = self.model.createData()
-            M = pin.crba(self.model, data, np.asarray(self.task.posture, float))
-            self._inertia_scale = float(np.mean(np.diag(M)))
-        return self._inertia_scale
+            m = np.diag(pin.crba(self.model, data, np.asarray(self.task.posture, float))).copy()
+            kd = float(np.max(self.Kd)) if self.Kd.size else 0.0
+            scalar = float(np.mean(m))
+            if kd > 0:
+                scalar = min(scalar, float(np.min(m)) / (kd * self.dt))
+            mu = np.full(self.nv, scalar)
+        else:
+            mu = np.broadcast_to(np.asarray(inertia, dtype=float), (self.nv,)).copy()
+        if not (np.all(np.isfinite(mu)) and np.all(mu > 0)):
+            raise ValueError(f"{self.name}: the joint-gain inertias must be > 0 (kg m²), got {inertia}")
+        return mu
 
     def reset(self) -> None:
         for v in self.integral.values():

@@ -7,7 +7,7 @@ the selected Jacobian,
 
 so that (see ``wbc.laws.selection``):
 
-    τ = h + M (S⊥J)⁺S⊥(a_ref − J̇v) + μ̄ (S⊥J)⁺S⊥(K_p e + K_d ė) + μ̄ (I − J⁺J) q̈_post + Jᵀ S F.
+    τ = h + M (S⊥J)⁺S⊥(a_ref − J̇v) + μ̄ (S⊥J)⁺S⊥(K_p e + K_d ė) + (I − J⁺J) μ̄ q̈_post + Jᵀ S F.
 
 (S⊥J)⁺S⊥ = J_m⁺ U_mᵀ with J_m = U_mᵀJ (S⊥ = U_m U_mᵀ), computed by SVD with a rank tolerance.
 The null-space term follows the review's eq. (13) (I − J⁺J: self-motion that leaves the whole task pose
@@ -57,4 +57,4 @@ class FisherMujtaba(KinematicSelectionLaw):
         if self.k >= self.nv:
             return None
         N = np.eye(self.nv) - pinv(d.J) @ d.J
-        return self.inertia * (N @ d.qdd_post)
+        return N @ (self.inertia * d.qdd_post)

@@ -17,7 +17,6 @@ exactly (I − S) ÿ = (I − S) ÿ_r and λ = λ_cmd: the channels decouple (``
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
 from wbc.laws.base import HybridLaw
 from wbc.laws.projector import RANK_TOL, SingularLaw
@@ -36,15 +35,15 @@ class Khatib(HybridLaw):
             raise ValueError(f"{self.name}: {self.k} task rows on {self.nv} joints: Λ = (J M⁻¹ Jᵀ)⁻¹ would be singular")
 
     def law(self, d):
-        L = sla.cho_factor(d.M)
-        MiJt = sla.cho_solve(L, d.J.T)
+        X = np.linalg.solve(d.M, np.column_stack([d.J.T, d.h]))
+        MiJt, Mih = X[:, :-1], X[:, -1]
         Linv = d.J @ MiJt
         s = np.linalg.svd(Linv, compute_uv=False)
         if s[-1] <= RANK_TOL * s[0]:
             raise SingularLaw(f"J M⁻¹ Jᵀ is singular (σ = {s}): kinematic singularity")
         Lam = np.linalg.inv(Linv)  # k x k operational-space inertia (small, symmetric positive definite)
         Lam = 0.5 * (Lam + Lam.T)
-        mu_p = Lam @ (MiJt.T @ d.h) - Lam @ d.Jdv  # J M⁻¹ h = (M⁻¹Jᵀ)ᵀ h
+        mu_p = Lam @ (d.J @ Mih) - Lam @ d.Jdv
         I_S = np.eye(self.k) - d.S
         F_m = d.ydd_r
         F_a = self.force_command_task(d)

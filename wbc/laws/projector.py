@@ -59,11 +59,11 @@ class ContactProjection:
 
     def pinv(self) -> np.ndarray:
         """J_c⁺ = Q_c R⁻ᵀ (n x m)."""
-        return sla.solve_triangular(self.R, self.Qc.T, trans="N", lower=False).T
+        return np.linalg.solve(self.R, self.Qc.T).T
 
     def force_from_joint(self, w: np.ndarray) -> np.ndarray:
         """(J_cᵀ)⁺ w = R⁻¹ Q_cᵀ w: the λ with J_cᵀλ = (I − P) w."""
-        return sla.solve_triangular(self.R, self.Qc.T @ w, lower=False)
+        return np.linalg.solve(self.R, self.Qc.T @ w)
 
 
 def contact_projection(Jc: np.ndarray, b_c: np.ndarray | None = None) -> ContactProjection:
@@ -81,7 +81,7 @@ def contact_projection(Jc: np.ndarray, b_c: np.ndarray | None = None) -> Contact
         raise SingularLaw(f"the contact Jacobian is rank deficient (|diag R| = {d})")
     Qc, Qu = Q[:, :m], Q[:, m:]
     P = Qu @ Qu.T
-    c = np.zeros(n) if b_c is None else Qc @ sla.solve_triangular(R, np.asarray(b_c, float), trans="T", lower=False)
+    c = np.zeros(n) if b_c is None else Qc @ np.linalg.solve(R.T, np.asarray(b_c, float))
     return ContactProjection(Jc, Qc, Qu, R, P, c)
 
 
@@ -151,16 +151,15 @@ def kkt_forward_dynamics(M, h, tau, Jc, b_c):
 
 
 def constrained_forward_dynamics(M, h, tau, Jc, b_c):
-    """(q̈, λ) of (D) through the Schur complement on a Cholesky factor of M (what the laws use to
-    predict the outcome of a torque)."""
+    """(q̈, λ) of (D) through the Schur complement of M (what the laws use to predict the outcome of a
+    torque): one solve with M for [τ − h, J_cᵀ], one with J_c M⁻¹ J_cᵀ."""
     n = M.shape[0]
-    L = sla.cho_factor(M)
     w = np.asarray(tau, float) - h
-    qdd_free = sla.cho_solve(L, w)
     Jc = np.atleast_2d(np.asarray(Jc, float)).reshape(-1, n)
+    X = np.linalg.solve(M, np.column_stack([w, Jc.T]))
+    qdd_free, MiJt = X[:, 0], X[:, 1:]
     if Jc.shape[0] == 0:
         return qdd_free, np.zeros(0)
-    MiJt = sla.cho_solve(L, Jc.T)
     lam = np.linalg.solve(Jc @ MiJt, np.asarray(b_c, float) - Jc @ qdd_free)
     return qdd_free + MiJt @ lam, lam
 

@@ -19,7 +19,6 @@ through the QR factors, independently of ``wbc.laws.aghili``.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
 from wbc.laws.projected import ProjectedLaw
 from wbc.laws.projector import pinv
@@ -37,5 +36,5 @@ class QRInverseDynamics(ProjectedLaw):
         Sa = np.eye(self.nv)  # actuation selection (identity: fixed base)
         QuT_St = pr.Qu.T @ Sa.T
         tau = pinv(QuT_St) @ (pr.Qu.T @ w)
-        lam = sla.solve_triangular(pr.R, pr.Qc.T @ (w - Sa.T @ tau), lower=False)
+        lam = np.linalg.solve(pr.R, pr.Qc.T @ (w - Sa.T @ tau))  # R upper triangular
         return tau, qdd_d, lam

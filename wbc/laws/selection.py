@@ -9,9 +9,9 @@ Jᵀ S (review eq. 11, 13-14):
   - h: gravity, Coriolis and centrifugal compensation;
   - M A (a_ref − J̇v): the acceleration feed-forward (``feedforward=True``); it is zero at rest with a
     constant reference, so it does not enter the An–Hollerbach linearisation;
-  - μ̄ A (K_p e + K_d ė): the position loop, with joint-space gains μ̄ K_p (N m/rad) and μ̄ K_d; μ̄ (kg m²) is a
-    scalar inertia (``inertia``; default the mean diagonal of M at the posture), so that with scalar task
-    gains the joint gains are the scalars k_p = μ̄ kp, k_v = μ̄ kd of An & Hollerbach 1987;
+  - μ̄ A (K_p e + K_d ė): the position loop, with joint-space gains μ̄ K_p (N m/rad) and μ̄ K_d; μ̄ (kg m²)
+    is a scalar inertia by default (``inertia``; see ``HybridLaw.joint_gain_inertia``), so that with
+    scalar task gains the joint gains are the scalars k_p = μ̄ kp, k_v = μ̄ kd of An & Hollerbach 1987;
   - F (task coordinates): the force the robot applies on the surface, the reference plus the PI term.
 
 Linearised about rest in free space (gravity compensated, zero force reference):
@@ -34,12 +34,10 @@ class KinematicSelectionLaw(HybridLaw):
     selection_family = True
     controls_force = True
 
-    def __init__(self, task, dt: float = 1e-3, contacts=None, force_references=None, inertia: float | None = None,
+    def __init__(self, task, dt: float = 1e-3, contacts=None, force_references=None, inertia=None,
                  feedforward: bool = True, **kwargs):
         super().__init__(task, dt=dt, contacts=contacts, force_references=force_references, **kwargs)
-        self.inertia = self.inertia_scale() if inertia is None else float(inertia)
-        if not (np.isfinite(self.inertia) and self.inertia > 0):
-            raise ValueError(f"{self.name}: the joint-gain inertia must be > 0 (kg m²), got {inertia}")
+        self.inertia = self.joint_gain_inertia(inertia)
         self.feedforward = bool(feedforward)
 
     def error_map(self, d: TickData) -> np.ndarray:

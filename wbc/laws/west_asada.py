@@ -6,10 +6,10 @@ onto the permissible motions and I − P onto the permissible (constraint) force
 of a task-space selection matrix, the errors are filtered in joint space:
 
     δq = J⁺ e,  δq̇ = J⁺ ė,  q̈_ff = J⁺ (a_ref − J̇v)              (task errors mapped to joint space)
-    τ = h + M P q̈_ff + μ̄ P J⁺ (K_p e + K_d ė) + μ̄ P (I − J⁺J) q̈_post + (I − P) τ_F,   τ_F = −J_cᵀ λ_cmd,
+    τ = h + M P q̈_ff + μ̄ P J⁺ (K_p e + K_d ė) + P (I − J⁺J) μ̄ q̈_post + (I − P) τ_F,   τ_F = −J_cᵀ λ_cmd,
 
 i.e. the motion error is filtered by P and the force command by I − P ((I − P) J_cᵀ = J_cᵀ); μ̄ is the
-scalar joint-gain inertia of the kinematic laws (``wbc.laws.selection``).  The full task error is mapped,
+joint-gain inertia of the kinematic laws (``wbc.laws.selection``).  The full task error is mapped,
 normal component included: the projector, not a selection matrix, removes what the contact forbids (in
 the Euclidean metric of joint space).  The scheme works unchanged for several contacts or contacts away
 from the tool (J_c stacks them; each needs a force reference).
@@ -29,11 +29,9 @@ class WestAsada(ProjectedLaw):
     name = "west_asada"
     controls_force = True
 
-    def __init__(self, task, dt: float = 1e-3, inertia: float | None = None, **kwargs):
+    def __init__(self, task, dt: float = 1e-3, inertia=None, **kwargs):
         super().__init__(task, dt=dt, **kwargs)
-        self.inertia = self.inertia_scale() if inertia is None else float(inertia)
-        if not (np.isfinite(self.inertia) and self.inertia > 0):
-            raise ValueError(f"{self.name}: the joint-gain inertia must be > 0 (kg m²), got {inertia}")
+        self.inertia = self.joint_gain_inertia(inertia)
 
     def law(self, d):
         P = d.proj.P
@@ -41,7 +39,8 @@ class WestAsada(ProjectedLaw):
         qdd_ff = Jp @ (d.a_ref - d.Jdv)
         motion = d.M @ (P @ qdd_ff) + self.inertia * (P @ (Jp @ (self.Kp * d.e + self.Kd * d.edot)))
         if self.k < self.nv:
-            motion = motion + self.inertia * (P @ (d.qdd_post - Jp @ (d.J @ d.qdd_post)))
+            tq = self.inertia * d.qdd_post
+            motion = motion + P @ (tq - Jp @ (d.J @ tq))
         tau_F = -d.Jc.T @ d.lam_cmd
         tau = d.h + motion + (tau_F - P @ tau_F)
         return tau, None, None
