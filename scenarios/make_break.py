@@ -19,8 +19,8 @@ import numpy as np
 
 import robots
 from wbc import metrics, run
-from wbc.experiment import (all_controller_names, format_table, make_controller, per_controller_path, plot_runs,
-                            run_each, scenario_parser, selected_controllers, write_json)
+from wbc.experiment import (RunWatcher, all_controller_names, format_table, hold_views, make_controller,
+                            per_controller_path, plot_runs, run_each, scenario_parser, selected_controllers, write_json)
 from wbc.hybrid import HybridTask
 from wbc.ik import solve_ik
 from wbc.switching import ContactSwitch
@@ -114,13 +114,30 @@ def evaluate(log, robot, force, motion) -> dict:
     }
 
 
-def simulate(name: str, duration: float, mode: str = "schedule", solver: str = "proxsuite"):
+def free_controller(name: str, free_task: HybridTask, solver: str):
+    """The free-space form of controller ``name``.  The projector laws need a contact to build P; in free
+    space P = I and each reduces to task-space computed torque, run here as Yoshikawa's law with S = 0."""
+    from wbc.laws import PROJECTOR_LAWS
+
+    if name in PROJECTOR_LAWS:
+        return make_controller("yoshikawa", free_task)
+    return make_controller(name, free_task, solver=solver)
+
+
+def simulate(name: str, duration: float, mode: str = "schedule", solver: str = "proxsuite", view: bool = False,
+             record: str | None = None, watchers: list | None = None):
     robot, free_task, contact_task, q0, holder, force, motion = build(mode)
-    switch = ContactSwitch(make_controller(name, free_task, solver=solver), make_controller(name, contact_task, solver=solver),
+    switch = ContactSwitch(free_controller(name, free_task, solver), make_controller(name, contact_task, solver=solver),
                            TOUCH, LIFT, mode=mode, normal=robot.surfaces[0].normal, name=name)
     holder["switch"] = switch
+    watcher = RunWatcher(robot, switch, q0, view, record) if (view or record) else None
     log = run(switch, robot, duration, q0, contacts={"tool": "tool_tip"}, force_feedback=True,
+              on_tick=None if watcher is None else watcher.on_tick,
               references={"force": force, "position": lambda t: motion(t)[0]})
+    if watcher is not None:
+        watcher.finish(log)
+        if watchers is not None:
+            watchers.append(watcher)
     result = evaluate(log, robot, force, motion)
     result["switches"] = [(round(t, 3), phase, why) for t, phase, why in switch.phase_log]
     return result, log
@@ -135,7 +152,10 @@ def main(argv=None) -> dict:
         print("\n".join(all_controller_names()))
         return {}
     names = selected_controllers(args.controller)
-    results, logs = run_each(names, lambda n: simulate(n, args.duration, args.switch, args.solver))
+    watchers: list = []
+    results, logs = run_each(names, lambda n: simulate(
+        n, args.duration, args.switch, args.solver, args.view,
+        per_controller_path(args.record, n, len(names) > 1) if args.record else None, watchers))
     print(format_table(f"make_break: planar 3R, wall, {args.duration:g} s, switching on {args.switch}",
                        {k: v for k, v in results.items() if "refused" not in v}, COLUMNS))
     for name, r in results.items():
@@ -150,6 +170,7 @@ def main(argv=None) -> dict:
         n = np.array(robots.wall(x=WALL_X).normal)
         plot_runs(args.plot, logs, "make_break", force=lambda lg: (metrics.normal_force(lg, "tool", n), lg.references["force"][:, 0]),
                   motion=lambda lg: (lg.tool[:, 0], lg.references["position"][:, 0]), motion_label="tool x (m)")
+    hold_views(watchers)
     return results
 
 

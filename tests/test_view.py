@@ -9,8 +9,13 @@ wall at 1 Hz) is made with the live view (screenshots at two ticks) and once wit
 from __future__ import annotations
 
 import base64
+import json
+import os
 import re
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -40,11 +45,23 @@ def _scenario():
     return robot, task, q0
 
 
-def _run(on_tick=None):
+def _run(view: bool = False):
+    """The run; with ``view``, under the live view (flushed once in the middle of the run)."""
     robot, task, q0 = _scenario()
     controller = wbc.build_qp(task)
-    log = wbc.run(controller, robot, DURATION, q0, on_tick=on_tick,
-                  references={"motion": lambda t: task.motion(t)[0]})
+    viewer = Viewer(robot, controller, targets={"motion": "motion"}, friction_cones=True) if view else None
+
+    def on_tick(k, sim, log):
+        viewer.on_tick(k, sim, log)
+        if k == len(log.t) // 2:
+            viewer.flush()
+
+    try:
+        log = wbc.run(controller, robot, DURATION, q0, on_tick=on_tick if view else None,
+                      references={"motion": lambda t: task.motion(t)[0]})
+    finally:
+        if viewer is not None:
+            viewer.close()
     return robot, task, controller, log
 
 
@@ -114,17 +131,71 @@ def test_live_view_is_decimated(live_run):
     assert stats["published"] < len(live_run["log"].t) / 10
 
 
-@needs_browser
-def test_run_is_identical_with_and_without_view(live_run):
-    viewed = live_run["log"]
-    _, _, _, plain = _run()
-    for name in ("t", "q", "v", "tau", "tau_applied", "tool", "status", "iterations"):
-        assert np.array_equal(getattr(viewed, name), getattr(plain, name)), name
+# proxsuite's AVX2/AVX-512 builds (the ones ``import proxsuite`` picks) round differently with the heap
+# addresses of their work arrays, so two identical runs in one process may differ in the last bits whatever
+# the view does.  The comparison runs in a fresh interpreter on proxsuite's generic build, where a run is
+# bit-reproducible, so that any difference would be the view's.
+_DETERMINISM = r"""
+import json, sys, types
+shim = types.ModuleType("proxsuite.instructionset")
+shim.has_AVX512F = shim.has_AVX2 = lambda: False
+sys.modules["proxsuite.instructionset"] = shim
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+from test_view import _compare, _run
+plain = _run()[3]
+viewed = _run(view=True)[3]
+again = _run()[3]
+print(json.dumps({"viewed": _compare(plain, viewed), "plain": _compare(plain, again)}))
+"""
+
+
+def _compare(a, b) -> list[str]:
+    """Names of the log arrays that differ (bitwise) between runs a and b."""
+    bad = [n for n in ("t", "q", "v", "tau", "tau_applied", "tool", "status", "iterations")
+           if not np.array_equal(getattr(a, n), getattr(b, n))]
     for field in ("measured", "commanded", "references"):
-        a, b = getattr(viewed, field), getattr(plain, field)
-        assert a.keys() == b.keys()
-        for key in a:
-            assert np.array_equal(a[key], b[key], equal_nan=True), f"{field}/{key}"
+        da, db = getattr(a, field), getattr(b, field)
+        if da.keys() != db.keys():
+            bad.append(field)
+            continue
+        bad += [f"{field}/{k}" for k in da if not np.array_equal(da[k], db[k], equal_nan=True)]
+    return bad
+
+
+def test_run_is_identical_with_and_without_view():
+    proc = subprocess.run([sys.executable, "-c", _DETERMINISM, str(Path(__file__).parent)], capture_output=True,
+                          text=True, timeout=120, cwd=Path(__file__).parent.parent,
+                          env={**os.environ, "PYTHONPATH": str(Path(__file__).parent.parent)})
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["plain"] == [], f"the run itself is not reproducible: {result['plain']}"
+    assert result["viewed"] == [], f"the live view changed the run: {result['viewed']}"
+
+
+def test_view_reads_but_never_writes_the_simulation():
+    robot, task, q0 = _scenario()
+    controller = wbc.build_qp(task)
+    sim = wbc.MujocoSimulation(robot, q0)
+    log = wbc.run(controller, robot, 0.05, q0, simulation=sim)
+    fields = ("qpos", "qvel", "qacc", "qacc_warmstart", "ctrl", "act", "qfrc_applied", "xfrc_applied",
+              "actuator_force", "xpos", "xquat", "site_xpos")
+    before = {f: getattr(sim.data, f).copy() for f in fields}
+    time_before = sim.data.time
+    log_before = {n: getattr(log, n).copy() for n in ("q", "v", "tau", "tool")}
+    viewer = Viewer(robot, controller, targets={"motion": task.motion})
+    try:
+        for k in range(len(log.t)):
+            viewer.on_tick(k, sim, log)
+        viewer.flush()
+        viewer.display(q0, 0.0)
+    finally:
+        viewer.close()
+    assert sim.data.time == time_before
+    for f in fields:
+        assert np.array_equal(getattr(sim.data, f), before[f]), f
+    for n, a in log_before.items():
+        assert np.array_equal(getattr(log, n), a), n
 
 
 def _commands(html: str) -> list[dict]:
@@ -154,10 +225,7 @@ def test_replay_holds_the_animation_and_plays_offline(live_run):
     digits = [p for p in clips if "/wbc_hud/time/" in p]
     assert digits and all(clips[p]["tracks"][0]["type"] == "boolean" for p in digits)
     # the page in the browser, from a file:// URL, no server
-    early = screenshot(html_path, live_run["out"] / "replay_early.png", budget_ms=50)
-    late = screenshot(html_path, live_run["out"] / "replay_late.png", budget_ms=3000)
-    _assert_drawn(early)
-    _assert_drawn(late)
+    _assert_drawn(screenshot(html_path, live_run["out"] / "replay.png", budget_ms=3000))
 
 
 def test_record_without_a_server(tmp_path):

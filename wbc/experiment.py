@@ -26,6 +26,10 @@ def scenario_parser(description: str, duration: float) -> argparse.ArgumentParse
     p.add_argument("--json", metavar="PATH", help="write the metrics of every controller to PATH")
     p.add_argument("--log", metavar="PATH.npz", help="save the per-tick log (one file per controller if several)")
     p.add_argument("--plot", metavar="PATH.png", help="plot force, motion and torque against the references")
+    p.add_argument("--view", action="store_true",
+                   help="watch the run live in meshcat (prints the local address; no display needed)")
+    p.add_argument("--record", metavar="PATH.html",
+                   help="write a self-contained HTML replay (one file per controller if several)")
     p.add_argument("--solver", default="proxsuite", help="QP back end for the qp controller (default proxsuite)")
     p.add_argument("--list", action="store_true", help="list the controller names and exit")
     return p
@@ -57,6 +61,49 @@ def make_controller(name: str, task: HybridTask, dt: float = 1e-3, solver: str =
     from wbc.laws import make_controller as make_law
 
     return make_law(name, task, dt=dt)
+
+
+class RunWatcher:
+    """The ``--view`` / ``--record`` side of one run: a live meshcat view fed by ``on_tick`` (decimated,
+    read-only: the run's numbers do not change) and/or an HTML replay written by ``finish``."""
+
+    def __init__(self, robot, controller, q0, view: bool = False, record_path: str | None = None,
+                 targets: dict | None = None):
+        self.robot, self.controller, self.q0 = robot, controller, q0
+        self.record_path = record_path
+        self.targets = {"target": "position"} if targets is None else targets
+        self.viewer = None
+        if view:
+            from wbc.view import Viewer
+
+            self.viewer = Viewer(robot, controller, targets=self.targets, friction_cones=True, q0=q0)
+
+    @property
+    def on_tick(self):
+        return None if self.viewer is None else self.viewer.on_tick
+
+    def finish(self, log) -> None:
+        """Write the replay (if asked) and push the last tick to the live view."""
+        if self.record_path:
+            if self.viewer is not None:
+                self.viewer.record(log, self.record_path)
+            else:
+                from wbc.view import record
+
+                record(self.robot, log, self.record_path, controller=self.controller, targets=self.targets,
+                       friction_cones=True, q0=self.q0)
+            progress(f"    replay written to {self.record_path}")
+        if self.viewer is not None:
+            self.viewer.flush()
+
+
+def hold_views(watchers: list) -> None:
+    """Keep live views open until Enter (interactive terminals only), then close them."""
+    live = [w.viewer for w in watchers if w.viewer is not None]
+    if live and sys.stdin is not None and sys.stdin.isatty():
+        input("Live views: " + ", ".join(v.url for v in live) + "  -- press Enter to close them. ")
+    for v in live:
+        v.close()
 
 
 def per_controller_path(path: str, name: str, several: bool) -> str:

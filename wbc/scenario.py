@@ -24,8 +24,9 @@ import robots
 from robots.robot import Robot
 from robots.scene import Surface
 from wbc import metrics
-from wbc.experiment import (all_controller_names, format_table, make_controller, per_controller_path, plot_runs,
-                            progress, run_each, scenario_parser, selected_controllers, write_json)
+from wbc.experiment import (RunWatcher, all_controller_names, format_table, hold_views, make_controller,
+                            per_controller_path, plot_runs, progress, run_each, scenario_parser, selected_controllers,
+                            write_json)
 from wbc.hybrid import HybridTask
 from wbc.ik import solve_ik
 from wbc.log import RunLog
@@ -117,13 +118,21 @@ class ContactScenario:
 
     # -- running ---------------------------------------------------------------------------------------
     def simulate(self, controller: str, variant: Variant = Variant(), duration: float | None = None,
-                 solver: str = "proxsuite", on_tick=None) -> tuple[dict, RunLog]:
+                 solver: str = "proxsuite", view: bool = False, record: str | None = None,
+                 watchers: list | None = None) -> tuple[dict, RunLog]:
+        """Run ``controller`` on one variant; ``view`` / ``record`` attach a meshcat view / replay (the
+        watcher is appended to ``watchers`` so the caller can keep the live view open)."""
         duration = self.duration if duration is None else duration
         sim_robot, task, q0 = self.build(variant, duration)
         ctrl = make_controller(controller, task, solver=solver)
-        log = run(ctrl, sim_robot, duration, q0, contacts=task.contact_geoms, on_tick=on_tick,
-                  force_feedback=variant.force_feedback,
+        watcher = RunWatcher(sim_robot, ctrl, q0, view, record) if (view or record) else None
+        log = run(ctrl, sim_robot, duration, q0, contacts=task.contact_geoms,
+                  on_tick=None if watcher is None else watcher.on_tick, force_feedback=variant.force_feedback,
                   references={"force": task.normal_force, "position": lambda t: task.motion(t)[0]})
+        if watcher is not None:
+            watcher.finish(log)
+            if watchers is not None:
+                watchers.append(watcher)
         return self.evaluate(log, task, sim_robot), log
 
     def evaluate(self, log: RunLog, task: HybridTask, robot: Robot) -> dict:
@@ -202,9 +211,12 @@ def main(scenario: ContactScenario, argv=None) -> dict:
         return {}
     names = selected_controllers(args.controller)
     variant = variant_from(args)
+    watchers: list = []
 
     def one(name):
-        result, log = scenario.simulate(name, variant, args.duration, args.solver)
+        record = per_controller_path(args.record, name, len(names) > 1) if args.record else None
+        result, log = scenario.simulate(name, variant, args.duration, args.solver, view=args.view, record=record,
+                                        watchers=watchers)
         if args.coupling:
             progress("    decoupling pair ...")
             result.update(scenario.coupling(name, args.duration, args.solver, variant, nominal=log))
@@ -227,6 +239,7 @@ def main(scenario: ContactScenario, argv=None) -> dict:
             log.save(per_controller_path(args.log, name, len(logs) > 1))
     if args.plot and logs:
         plot_scenario(scenario, logs, args.plot)
+    hold_views(watchers)
     return results
 
 

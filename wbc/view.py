@@ -21,7 +21,10 @@ What is drawn (WORLD frame, metres):
 
 The live view never writes simulation state and never sleeps in the control loop: ``on_tick`` copies one
 tick of the log at most ``fps`` times per second of wall time (the last tick of a run always) and a
-background thread poses the scene and talks to meshcat.  A run's numbers are the same with and without it.
+background thread poses the scene and talks to meshcat.  A run's numbers are the same with and without it
+(bit for bit whenever the run itself is reproducible: proxsuite's AVX2/AVX-512 builds round differently
+with the heap addresses of their work arrays, see ``tests/test_view.py``).  The live view shows the run as
+fast as it computes; a replay plays it in real time.
 
 Replays are built from a ``RunLog`` alone (``log.q``, ``log.t``, ``log.measured``, ``log.commanded``,
 ``log.references``), as one meshcat animation clip per moving node, embedded with meshcat's viewer
@@ -35,6 +38,7 @@ import html as html_lib
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -43,16 +47,19 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any, Iterable, Mapping
 
-import meshcat
-import meshcat.geometry as mg
-import meshcat.transformations as mtf
 import mujoco
 import numpy as np
 import pinocchio as pin
 import umsgpack
-from meshcat.animation import Animation, AnimationClip, AnimationTrack
+
+with warnings.catch_warnings():  # meshcat's server module imports pyzmq's deprecated eventloop shim
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat
+    import meshcat.geometry as mg
+    import meshcat.transformations as mtf
+    from meshcat.animation import Animation, AnimationClip, AnimationTrack
 
 from robots.robot import Robot
 
@@ -63,7 +70,7 @@ COMMANDED_COLOR = 0x2CA02C  # the controller's expected contact force
 TARGET_COLOR = 0xC000C0
 CONTACT_COLOR = 0xFFD000
 CONE_COLOR = 0xFF9900
-GRID_COLOR = 0x9A9A9A
+GRID_COLOR = 0xA8A8A8
 TINY = 1e-6  # scale of a hidden node (meshcat 0.3 has no visibility transform; properties pile up)
 HUD_PATH = "/Cameras/default/rotated/<object>/wbc_hud"  # children of the camera: fixed on screen
 TIME_TEMPLATE = "t = ###.## s"  # '#' = a digit position of the time display
@@ -245,11 +252,13 @@ def chromium() -> str | None:
 
 
 def screenshot(target: str | os.PathLike, png: str | os.PathLike, size: tuple[int, int] = (800, 600),
-               budget_ms: int = 5000, timeout: float = 90.0) -> Path:
+               budget_ms: int = 5000, timeout: float = 30.0, attempts: int = 2) -> Path:
     """Load ``target`` (a URL, or an HTML file path) in headless Chromium and save a PNG screenshot.
 
-    ``budget_ms`` is the virtual time the page runs before the shot (meshcat loads and, for a replay, plays).
-    Raises RuntimeError if no browser is installed or no image was written.
+    ``budget_ms`` is the virtual time the page runs before the shot (meshcat loads and, for a replay,
+    plays); keep it >= 1000 (Chromium can hang with tiny budgets).  A browser that hangs is killed after
+    ``timeout`` seconds and started again, ``attempts`` times in all.  Raises RuntimeError if no browser is
+    installed or no image was written.
     """
     exe = chromium()
     if exe is None:
@@ -258,21 +267,29 @@ def screenshot(target: str | os.PathLike, png: str | os.PathLike, size: tuple[in
     if "://" not in url:
         url = Path(url).resolve().as_uri()
     png = Path(png).resolve()
-    if png.exists():
-        png.unlink()
-    profile = tempfile.mkdtemp(prefix="wbc-chromium-")
-    try:
-        cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+    error = ""
+    for _ in range(max(1, int(attempts))):
+        if png.exists():
+            png.unlink()
+        profile = tempfile.mkdtemp(prefix="wbc-chromium-")
+        # software WebGL (SwiftShader): no GPU or display needed; the opt-in flag is for our own pages only
+        cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--no-first-run",
                "--disable-background-networking", "--disable-component-update", "--disable-sync",
                "--hide-scrollbars", f"--user-data-dir={profile}", f"--virtual-time-budget={int(budget_ms)}",
                f"--screenshot={png}", f"--window-size={int(size[0])},{int(size[1])}", url]
-        proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=timeout)
-    finally:
-        shutil.rmtree(profile, ignore_errors=True)
-    if not png.is_file():
-        raise RuntimeError(f"chromium wrote no screenshot of {url} (exit {proc.returncode}): "
-                           f"{proc.stderr.decode(errors='replace')[-2000:]}")
-    return png
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+        try:
+            _, err = proc.communicate(timeout=timeout)
+            error = f"exit {proc.returncode}: {err.decode(errors='replace')[-2000:]}"
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)  # the browser and its helper processes (its own session)
+            proc.communicate()
+            error = f"chromium hung for {timeout} s"
+        finally:
+            shutil.rmtree(profile, ignore_errors=True)
+        if png.is_file() and png.stat().st_size > 0:
+            return png
+    raise RuntimeError(f"chromium wrote no screenshot of {url} ({error})")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -310,6 +327,17 @@ class _State:
                    references={n: np.array(a[k], dtype=float) for n, a in log.references.items()})
 
 
+class _LogSlice:
+    """The first ``n`` ticks of a run log (what a replay reads of it)."""
+
+    def __init__(self, log, n: int):
+        self.controller = getattr(log, "controller", "")
+        self.t, self.q = log.t[:n], log.q[:n]
+        self.measured = {k: a[:n] for k, a in log.measured.items()}
+        self.commanded = {k: a[:n] for k, a in log.commanded.items()}
+        self.references = {k: a[:n] for k, a in log.references.items()}
+
+
 class Viewer:
     """Meshcat view of one robot and controller; see the module docstring.
 
@@ -325,7 +353,8 @@ class Viewer:
             4 x 4, or (position, 3 x 3 rotation)) or a motion reference's (position, velocity,
             acceleration); or a string naming a ``log.references`` entry whose first three values are a
             point.  Callables must be pure functions of t (they are called at display times only).
-        friction_cones: draw the friction cone of every contact with friction.
+        friction_cones: draw the Coulomb cone ‖f_t‖ ≤ μ f_n of every contact on a surface with friction (μ of
+            the contact, of its sliding friction, or of its surface).
         fps: live updates per second of wall time at most, and the replay frame rate.
         force_scale: arrow length per newton (m/N).
         q0: configuration shown before the first tick and used to place the camera (default robot.q0).
@@ -366,6 +395,9 @@ class Viewer:
         for c in contacts or ():
             basis = getattr(c, "basis", None)
             mu = float(getattr(c, "mu", 0.0)) if getattr(c, "has_friction", True) else 0.0
+            if mu <= 0:  # a sliding (kinetic friction) or frictionless contact: the surface's Coulomb cone
+                surface = getattr(c, "surface", None)
+                mu = float(getattr(c, "sliding_mu", 0.0) or (surface.mu if surface is not None else 0.0))
             self._contacts[c.name] = _ContactInfo(c.name, getattr(c, "frame", robot.tool_frame),
                                                   None if basis is None else np.array(basis, dtype=float), mu)
         for name, B in (contact_bases or {}).items():
@@ -393,10 +425,14 @@ class Viewer:
         self._thread: threading.Thread | None = None
         self._vis: meshcat.Visualizer | None = None
         if live:
-            self._vis = meshcat.Visualizer()
-            print(f"wbc view of {self.controller_name or 'a run'} on {robot.name}: {self.url}", flush=True)
-            self._scene = _Scene(self, self._vis, "live", [self.q0])
-            self._scene.send_state(_State(-1, 0.0, self.q0, {}, {}, {}))
+            self._vis = meshcat.Visualizer()  # starts meshcat's local server (a subprocess), prints its URL
+            try:
+                print(f"wbc view of {self.controller_name or 'a run'} on {robot.name}: {self.url}", flush=True)
+                self._scene = _Scene(self, self._vis, "live", [self.q0])
+                self._scene.send_state(_State(-1, 0.0, self.q0, {}, {}, {}))
+            except BaseException:
+                self.close()
+                raise
             self._thread = threading.Thread(target=self._worker, name="wbc-view", daemon=True)
             self._thread.start()
             if open_browser:
@@ -483,6 +519,17 @@ class Viewer:
         path.write_text(page, encoding="utf-8")
         return path
 
+    def snapshot(self, log, png: str | os.PathLike, t: float | None = None, size: tuple[int, int] = (800, 600)) -> Path:
+        """A PNG of the run at time ``t`` (default: its end), rendered by headless Chromium from a replay of
+        the log up to ``t`` (README pictures; needs ``chromium``)."""
+        n = len(log.t)
+        k = n - 1 if t is None else int(np.clip(np.searchsorted(log.t, t, side="right") - 1, 0, n - 1))
+        upto = _LogSlice(log, k + 1)
+        with tempfile.TemporaryDirectory(prefix="wbc-snapshot-") as tmp:
+            page = self.record(upto, Path(tmp) / "snapshot.html", loop=False)
+            budget = int(1000 * (float(upto.t[-1] - upto.t[0]) + 3.0))
+            return screenshot(page, png, size=size, budget_ms=budget)
+
     def close(self) -> None:
         """Stop the background thread and the meshcat server this viewer started."""
         if self._thread is not None:
@@ -563,10 +610,15 @@ def _robot_geometry(robot: Robot, meshes: str):
     """
     m = robot.mj_model
     pin_geoms = []
-    if "<robot" in robot.source[:5000]:
+    source = str(robot.source)
+    is_urdf_path = source.strip().lower().endswith(".urdf") and "\n" not in source.strip() and Path(source.strip()).is_file()
+    if "<robot" in source[:5000] or is_urdf_path:
         kind = pin.GeometryType.VISUAL if meshes == "visual" else pin.GeometryType.COLLISION
         try:
-            gmodel = pin.buildGeomFromUrdfString(robot.model, robot.source, kind)
+            if is_urdf_path:
+                gmodel = pin.buildGeomFromUrdf(robot.model, source.strip(), kind)
+            else:
+                gmodel = pin.buildGeomFromUrdfString(robot.model, source, kind)
         except Exception as e:  # noqa: BLE001 - fall back to MuJoCo's geoms
             warnings.warn(f"viewer: no URDF geometry for {robot.name} ({e}); drawing MuJoCo's geoms", stacklevel=3)
             gmodel = None
@@ -747,7 +799,7 @@ class _Scene:
         self.scale = radius
         self.arrow_radius = 0.008 * radius
         self.head_len = 0.05 * radius
-        self.cone_height = 0.12 * radius
+        self.cone_height = 0.05 * radius  # smallest cone drawn
         planar = robot.plane is not None
         target = np.asarray(viewer.camera.get("target", center + np.array([0.0, 0.0, 0.12 * radius])), dtype=float)
         if "position" in viewer.camera:
@@ -775,7 +827,7 @@ class _Scene:
         for node, _, T, obj in viewer.env_geoms:
             _set_object(root["env"][node], obj)
             root["env"][node].set_transform(T)
-        spacing = 0.1 if radius < 1.5 else 0.25
+        spacing = 0.1 if radius < 0.8 else 0.25
         if planar:
             out = 3 - sum(robot.plane)
             a, b = robot.plane
@@ -827,10 +879,9 @@ class _Scene:
                 c[kind]["shaft"].set_object(_OnTopMesh(mg.Cylinder(1.0, radius), mat, order))
                 c[kind]["head"].set_object(_OnTopMesh(
                     mg.Cylinder(self.head_len, radiusTop=0.0, radiusBottom=2.4 * radius), mat, order))
-            if self.viewer.friction_cones and info.mu > 0:
-                h = self.cone_height
-                c["cone"].set_object(mg.Cylinder(h, radiusTop=info.mu * h, radiusBottom=0.0),
-                                     mg.MeshLambertMaterial(color=CONE_COLOR, opacity=0.3, transparent=True))
+            if self.viewer.friction_cones and info.mu > 0:  # unit height, scaled to the forces per frame
+                c["cone"].set_object(mg.Cylinder(1.0, radiusTop=info.mu, radiusBottom=0.0),
+                                     mg.MeshLambertMaterial(color=CONE_COLOR, opacity=0.35, transparent=True))
             self.contacts.append(name)
 
     def _build_hud(self) -> None:
@@ -859,7 +910,7 @@ class _Scene:
                 vis[p].set_object(_text_object(str(dgt), size, font))
                 self.hud_T[p] = _T(p=[x, y, 0.0])
                 vis[p].set_transform(self.hud_T[p] if self.mode == "replay" else self.hud_T[p] @ _hidden())
-        if self.contacts:
+        if self.contacts or self.robot.surfaces:
             y = 0.515
             for key, color, label, x in (("m", MEASURED_COLOR, "MuJoCo force", -0.30),
                                          ("c", COMMANDED_COLOR, "commanded", 0.04)):
@@ -953,8 +1004,13 @@ class _Scene:
             T[f"{base}/measured/shaft"], T[f"{base}/measured/head"] = self.arrow_T(point, f_meas)
             T[f"{base}/commanded/shaft"], T[f"{base}/commanded/head"] = self.arrow_T(point, f_cmd)
             if self.viewer.friction_cones and info.mu > 0:
-                T[f"{base}/cone"] = (_T(_y_to(normal), point + 0.5 * self.cone_height * normal)
-                                     if normal is not None else _hidden(point))
+                # as tall as the forces' normal components (an arrow inside the cone is within Coulomb's law)
+                if normal is None:
+                    T[f"{base}/cone"] = _hidden(point)
+                else:
+                    fn = [float(f @ normal) for f in (f_meas, f_cmd) if f is not None and np.all(np.isfinite(f))]
+                    h = max([self.cone_height] + [1.15 * self.viewer.force_scale * x for x in fn])
+                    T[f"{base}/cone"] = _T(_y_to(normal), point + 0.5 * h * normal, h)
         for name, spec in self.viewer.targets.items():
             p, R = self.target_pose(spec, state)
             base = f"{root}/targets/{name}"
