@@ -71,3 +71,19 @@ def test_wall_scenario_meets_its_targets_with_the_qp(tmp_path):
     # the effort metric is ∫‖τ‖² dt of the logged torques
     m = log.t >= 0.5
     assert qp["effort_Nm2s"] == pytest.approx(np.sum(log.tau_applied[m] ** 2) * 1e-3, rel=1e-6)
+
+
+def test_identical_runs_are_bit_identical():
+    """Importing wbc selects proxsuite's generic build, so repeating a run repeats it bit for bit, even
+    with other allocations in between (the SIMD builds differ by ~1e-13 N m with the heap layout)."""
+    import sys
+
+    assert "proxsuite.instructionset" not in sys.modules or not sys.modules["proxsuite.instructionset"].has_AVX2()
+    robot = cached_robot("planar_3r", "wall")
+    logs = []
+    for _ in range(2):
+        ctrl, q = wall_controller(robot, force=10.0)
+        logs.append(run(ctrl, robot, 0.1, q))
+        _ = [np.random.rand(1000) for _ in range(50)]  # shuffle the heap
+    np.testing.assert_array_equal(logs[0].tau, logs[1].tau)
+    np.testing.assert_array_equal(logs[0].q, logs[1].q)
