@@ -55,8 +55,12 @@ def panda_urdf_text() -> str:
     return re.sub(r"package://example-robot-data/", str(share) + "/", text)
 
 
-def panda(surfaces: tuple[Surface, ...] = (), q0=Q0) -> Robot:
-    """Load the Panda (7 joints, fingers locked) with a spherical tool and the given scene surfaces."""
+def panda(surfaces: tuple[Surface, ...] = (), q0=Q0, tool_mass: float = 0.0) -> Robot:
+    """Load the Panda (7 joints, fingers locked) with a spherical tool and the given scene surfaces.
+
+    ``tool_mass`` (kg) is a tool head (e.g. a polisher) concentrated at the tool centre, in both models."""
+    if not (np.isfinite(tool_mass) and tool_mass >= 0):
+        raise ValueError(f"tool_mass must be finite and >= 0 (kg), got {tool_mass}")
     text = panda_urdf_text()
     with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
         f.write(text)
@@ -69,6 +73,10 @@ def panda(surfaces: tuple[Surface, ...] = (), q0=Q0) -> Robot:
     model = pin.buildReducedModel(full, locked, pin.neutral(full))
     j7 = model.getJointId("panda_joint7")
     model.addFrame(pin.Frame("tool", j7, pin.SE3(np.eye(3), TOOL_OFFSET), pin.FrameType.OP_FRAME))
+    head_inertia = 1e-4 * np.eye(3)  # kg m², a compact head; the same in both models
+    if tool_mass > 0:
+        model.appendBodyToJoint(j7, pin.Inertia(tool_mass, TOOL_OFFSET, head_inertia * tool_mass),
+                                pin.SE3.Identity())
     link5 = model.frames[model.getFrameId("panda_link5")]
     model.addFrame(pin.Frame("forearm", link5.parentJoint, link5.placement * pin.SE3(np.eye(3), FOREARM_OFFSET),
                              pin.FrameType.OP_FRAME))
@@ -86,6 +94,12 @@ def panda(surfaces: tuple[Surface, ...] = (), q0=Q0) -> Robot:
     g.name, g.type, g.size, g.pos = "tool_tip", mujoco.mjtGeom.mjGEOM_SPHERE, [TOOL_RADIUS, 0, 0], TOOL_OFFSET
     g.mass = 0.0
     g.rgba = [0.9, 0.3, 0.1, 1.0]
+    if tool_mass > 0:
+        head = link7.add_body()
+        head.name, head.pos, head.ipos = "tool_head", [0.0, 0.0, 0.0], TOOL_OFFSET  # welded to link7
+        head.mass = tool_mass
+        head.inertia = list(np.diag(head_inertia * tool_mass))
+        head.explicitinertial = True
     body5 = spec.body("panda_link5")
     site = body5.add_site()
     site.name, site.pos = "forearm", FOREARM_OFFSET

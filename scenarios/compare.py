@@ -1,4 +1,5 @@
-"""The flagship comparison: every controller on the wall and wipe scenarios, with the decoupling pairs.
+"""The flagship comparison: every controller on the wall and wipe scenarios (and the demanding wipe, where
+the task needs more torque than the Panda has), with the decoupling pairs.
 
 For each scenario: one table (rows: controllers; columns: force and motion errors, effort, peak torque,
 torque-limit and friction-cone violations, contact loss, and the review's two coupling measures), the
@@ -23,16 +24,19 @@ HERE = Path(__file__).resolve().parent
 
 
 def load(name: str):
-    spec = importlib.util.spec_from_file_location(f"scenario_{name}", HERE / f"{name}.py")
+    """Scenario ``name``: ``SCENARIO`` of scenarios/<name>.py, or an entry of a script's ``SCENARIOS``
+    (``wipe_demanding`` is defined in wipe.py)."""
+    script = name if (HERE / f"{name}.py").exists() else name.split("_")[0]
+    spec = importlib.util.spec_from_file_location(f"scenario_{script}", HERE / f"{script}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.SCENARIO
+    return getattr(module, "SCENARIOS", {}).get(name) or module.SCENARIO
 
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--controller", default="all", help="'all' or a comma-separated list")
-    parser.add_argument("--scenarios", default="wall,wipe")
+    parser.add_argument("--scenarios", default="wall,wipe,wipe_demanding")
     parser.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run")
     parser.add_argument("--out", default="results", help="folder for compare.json and the plots")
     args = parser.parse_args(argv)

@@ -24,10 +24,13 @@ HERE = Path(__file__).resolve().parent
 
 
 def load(name: str):
-    spec = importlib.util.spec_from_file_location(f"scenario_{name}", HERE / f"{name}.py")
+    """Scenario ``name``: ``SCENARIO`` of scenarios/<name>.py, or an entry of a script's ``SCENARIOS``
+    (``wipe_demanding`` is defined in wipe.py)."""
+    script = name if (HERE / f"{name}.py").exists() else name.split("_")[0]
+    spec = importlib.util.spec_from_file_location(f"scenario_{script}", HERE / f"{script}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.SCENARIO
+    return getattr(module, "SCENARIOS", {}).get(name) or module.SCENARIO
 
 
 def main(argv=None) -> dict:

@@ -6,10 +6,20 @@ real torque limits apply (87 N m on joints 1-4, 12 N m on joints 5-7; MuJoCo cla
 Kinetic friction μ f_n opposes the wiping; the QP models it (sliding contact), the closed-form laws see it
 as a disturbance.
 
+With ``--demanding`` the Panda carries a 3 kg polishing head at the tool (in both models) and wipes the
+same 5 cm circle at 3 Hz at the far edge of its reach (centre (0.7, 0, 0.1) m): at the specified 0.5 Hz
+no controller comes near the torque limits (at most 34 % of a limit), and even with the 3 kg head and
+2 Hz at most 93 %; at 3 Hz the task needs more torque than the Panda has, which separates the controllers
+that respect the limits from those that do not.
+
     python scenarios/wipe.py --controller all --coupling
+    python scenarios/wipe.py --controller all --demanding
 """
 
 from __future__ import annotations
+
+import argparse
+import dataclasses
 
 import numpy as np
 
@@ -37,8 +47,26 @@ SCENARIO = ContactScenario(
 )
 
 
+DEMANDING_CENTRE = np.array([0.7, 0.0, 0.1])  # m, on a lower table at the far edge of the reach
+DEMANDING = dataclasses.replace(
+    SCENARIO,
+    name="wipe_demanding",
+    description="Panda polishing: 3 kg head, 5 cm circle at 3 Hz, 15 N, far reach, real torque limits",
+    robot_params={"tool_mass": 3.0},
+    contact_point=DEMANDING_CENTRE,
+    surface=lambda offset: robots.table(height=DEMANDING_CENTRE[2] - offset, center_xy=DEMANDING_CENTRE[:2], mu=MU),
+    motion=lambda centre, rate: circle_motion(centre, [1, 0, 0], [0, 1, 0], RADIUS, 3.0 * rate, ramp=RAMP),
+)
+
+#: the scenarios this script defines, by name (``scenarios/compare.py`` looks them up here)
+SCENARIOS = {"wipe": SCENARIO, "wipe_demanding": DEMANDING}
+
+
 def main(argv=None) -> dict:
-    return scenario_main(SCENARIO, argv)
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--demanding", action="store_true")
+    known, rest = pre.parse_known_args(argv)
+    return scenario_main(DEMANDING if known.demanding else SCENARIO, rest)
 
 
 if __name__ == "__main__":

@@ -48,3 +48,14 @@ def test_variants_change_what_they_say():
     assert sim.surfaces[0].point[0] - task.surface.point[0] == pytest.approx(0.005)
     sim, task, _ = wall.build(Variant(uncertainty="masses"), 2.0)
     assert [i.mass for i in task.robot.model.inertias][1:] == pytest.approx([1.2, 0.8, 1.2])
+
+
+def test_demanding_wipe_separates_limit_aware_and_closed_form_controllers():
+    """3 kg head, 3 Hz circle: the task needs more torque than the Panda has.  The QP stays within every
+    limit (it gives up some motion instead); Khatib's law commands beyond the limits most of the time."""
+    demanding = load_scenario("wipe").DEMANDING
+    qp, _ = demanding.simulate("qp", Variant(), 1.2)
+    khatib, _ = demanding.simulate("khatib", Variant(), 1.2)
+    assert qp["torque_violation"] == 0.0 and qp["peak_torque_Nm"] <= 87.0 + 1e-6
+    assert qp["contact_loss"] == 0.0 and qp["force_rms_N"] < 1.0
+    assert khatib["torque_violation"] > 0.5

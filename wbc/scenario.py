@@ -4,7 +4,8 @@ sensor or not).  The scripts in ``scenarios/`` configure one and call :func:`mai
 
 Metrics (computed from MuJoCo's data in the log, after ``settle`` seconds):
   force_rms_N      RMS of MuJoCo's normal contact force minus its reference (N);
-  peak_force_N     the largest normal force over the whole run, settle included (impacts) (N);
+  peak_force_N     the largest normal force over the whole run, settle included (impacts), from the second
+                   tick on: the first reading is MuJoCo's at the initial state, before any torque (N);
   motion_rms_m     RMS of the tool centre's distance to its reference, tangential part only (m);
   effort_Nm2s      ∫ ‖τ‖² dt of the applied torques;  peak_torque_Nm  max |τ_i| commanded;
   torque_violation fraction of ticks with a commanded |τ_i| beyond its limit (MuJoCo clamps it);
@@ -38,7 +39,7 @@ MASS_SPREAD = 0.2  # ±20 % link masses
 PAYLOAD_KG = 0.5  # unknown point mass at the tool
 SURFACE_ERROR_M = 0.005  # the real surface is 5 mm farther than the controller believes
 FORCE_KP, FORCE_KI = 0.5, 20.0  # PI on the measured force when the force sensor is used
-RAMP = 0.3  # s: periodic motions start at rest and reach their rate over this time (within the settle)
+RAMP = 0.3  # s: motions start at rest and reach their rate, forces build up from 0, over this time (in the settle)
 
 
 @dataclass(frozen=True)
@@ -105,10 +106,17 @@ class ContactScenario:
             body = mj.body(int(site.bodyid[0])).name
             sim_robot = dataclasses.replace(sim_robot, mj_model=add_payload(mj, body, site.pos, PAYLOAD_KG))
         base_force = self.force(duration)
+
+        def ramp(t: float) -> float:  # the force builds up over RAMP seconds from the untouched start
+            x = min(max(t / RAMP, 0.0), 1.0)
+            return x * x * (3.0 - 2.0 * x)
+
         if variant.motion_only:
-            force = lambda t: np.array([self.motion_only_force])  # noqa: E731
+            force = lambda t: ramp(t) * np.array([self.motion_only_force])  # noqa: E731
         else:
-            force = lambda t: np.atleast_1d(base_force(t)) + variant.force_offset  # noqa: E731
+            force = lambda t: ramp(t) * (np.atleast_1d(base_force(t)) + variant.force_offset)  # noqa: E731
+        extras = tuple(dataclasses.replace(c, normal_force=lambda t, f=c.normal_force: ramp(t) * np.atleast_1d(f(t)))
+                       for c in extras)
         gains = dict(self.gains)
         if variant.force_feedback:
             gains.update(force_kp=FORCE_KP, force_ki=FORCE_KI)
@@ -150,7 +158,7 @@ class ContactScenario:
             extra[f"{c.name}_contact_loss"] = metrics.contact_loss(log, c.name, m)
         return extra | {
             "force_rms_N": metrics.rms(fn[m] - log.references["force"][m, 0]),
-            "peak_force_N": float(np.max(fn)) if fn.size else float("nan"),
+            "peak_force_N": float(np.max(fn[1:])) if fn.size > 1 else float("nan"),
             "motion_rms_m": float(np.sqrt(np.mean(np.sum(tangential[m] ** 2, axis=1)))),
             "effort_Nm2s": metrics.effort(log, m),
             "peak_torque_Nm": metrics.peak_torque(log, m),

@@ -1,0 +1,53 @@
+"""The README's pictures: one meshcat snapshot per scenario (the QP's run), rendered by headless Chromium.
+
+    python scenarios/screenshots.py --out docs/img       # needs Debian's chromium
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+from pathlib import Path
+
+from wbc.experiment import make_controller, progress
+from wbc.scenario import Variant
+from wbc.view import Viewer
+
+HERE = Path(__file__).resolve().parent
+SHOTS = {"wall": 1.6, "incline": 1.6, "wipe": 1.6, "multicontact": 1.6, "make_break": 3.0}  # scenario: time (s)
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(f"scenario_{name}", HERE / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="docs/img")
+    parser.add_argument("--controller", default="qp")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, t in SHOTS.items():
+        progress(f"{name} ...")
+        module = load(name)
+        if name == "make_break":
+            result, log = module.simulate(args.controller, t + 0.05)
+            robot, _, task, q0, *_ = module.build()
+            controller = make_controller(args.controller, task)
+        else:
+            scenario = module.SCENARIO
+            robot, task, q0 = scenario.build(Variant(), t + 0.05)
+            controller = make_controller(args.controller, task)
+            _, log = scenario.simulate(args.controller, Variant(), t + 0.05)
+        viewer = Viewer(robot, controller, targets={"target": "position"}, friction_cones=True, q0=q0, live=False,
+                        meshes="visual")
+        viewer.snapshot(log, out / f"{name}.png", t=t)
+        progress(f"    {out / f'{name}.png'}")
+
+
+if __name__ == "__main__":
+    main()
