@@ -40,7 +40,8 @@ def test_variants_change_what_they_say():
     """The force-changed run presses 5 N harder; the payload run is heavier in MuJoCo only."""
     _, task, _ = wall.build(Variant(force_offset=5.0), 2.0)
     _, nominal, _ = wall.build(Variant(), 2.0)
-    assert task.normal_force(0.1)[0] == nominal.normal_force(0.1)[0] + 5.0
+    assert task.normal_force(1.0)[0] == nominal.normal_force(1.0)[0] + 5.0  # after the start ramp
+    assert task.normal_force(0.0)[0] == 0.0  # forces build up from zero
     sim, task, _ = wall.build(Variant(uncertainty="payload"), 2.0)
     assert sim.mj_model.body_mass.sum() == pytest.approx(3.5)
     assert sum(i.mass for i in task.robot.model.inertias) == pytest.approx(3.0)
