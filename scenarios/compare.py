@@ -13,25 +13,13 @@ with every number, and PNG plots of force and motion against their references an
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import time
 from pathlib import Path
 
 from wbc.experiment import format_table, progress, selected_controllers, write_json
 from wbc.scenario import COLUMNS, COUPLING_COLUMNS, Variant, plot_scenario
 
-HERE = Path(__file__).resolve().parent
-
-
-def load(name: str):
-    """Scenario ``name``: ``SCENARIO`` of scenarios/<name>.py, or an entry of a script's ``SCENARIOS``
-    (``wipe_demanding`` is defined in wipe.py)."""
-    script = name if (HERE / f"{name}.py").exists() else name.split("_")[0]
-    spec = importlib.util.spec_from_file_location(f"scenario_{script}", HERE / f"{script}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return getattr(module, "SCENARIOS", {}).get(name) or module.SCENARIO
-
+from scenario_lookup import load_scenario
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -46,7 +34,7 @@ def main(argv=None) -> dict:
     report = {}
     start = time.perf_counter()
     for scenario_name in args.scenarios.split(","):
-        scenario = load(scenario_name)
+        scenario = load_scenario(scenario_name)
         rows, logs = {}, {}
         for i, name in enumerate(names, 1):
             progress(f"[{scenario_name} {i}/{len(names)}] {name}: nominal, force changed, motion changed, "

@@ -19,8 +19,8 @@ import numpy as np
 
 import robots
 from wbc import metrics, run
-from wbc.experiment import (RunWatcher, all_controller_names, format_table, hold_views, make_controller,
-                            per_controller_path, plot_runs, run_each, scenario_parser, selected_controllers, write_json)
+from wbc.experiment import (RunWatcher, all_controller_names, hold_views, make_controller, per_controller_path,
+                            plot_runs, report_results, run_each, scenario_parser, selected_controllers)
 from wbc.hybrid import HybridTask
 from wbc.ik import solve_ik
 from wbc.switching import ContactSwitch
@@ -156,16 +156,8 @@ def main(argv=None) -> dict:
     results, logs = run_each(names, lambda n: simulate(
         n, args.duration, args.switch, args.solver, args.view,
         per_controller_path(args.record, n, len(names) > 1) if args.record else None, watchers))
-    print(format_table(f"make_break: planar 3R, wall, {args.duration:g} s, switching on {args.switch}",
-                       {k: v for k, v in results.items() if "refused" not in v}, COLUMNS))
-    for name, r in results.items():
-        print(f"{name}: " + ("refused: " + r["refused"] if "refused" in r else
-                             "; ".join(f"{t} s -> {p} ({why})" for t, p, why in r["switches"])))
-    if args.json:
-        write_json(args.json, results)
-    if args.log:
-        for name, log in logs.items():
-            log.save(per_controller_path(args.log, name, len(logs) > 1))
+    report_results(args, f"make_break: planar 3R, wall, {args.duration:g} s, switching on {args.switch}", results,
+                   logs, COLUMNS, describe=lambda name, r: "; ".join(f"{t} s -> {p} ({why})" for t, p, why in r["switches"]))
     if args.plot and logs:
         n = np.array(robots.wall(x=WALL_X).normal)
         plot_runs(args.plot, logs, "make_break", force=lambda lg: (metrics.normal_force(lg, "tool", n), lg.references["force"][:, 0]),

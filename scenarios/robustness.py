@@ -13,25 +13,12 @@ error (mm), rows = controllers, columns = option combinations.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import itertools
-from pathlib import Path
 
 from wbc.experiment import format_table, progress, selected_controllers, write_json
 from wbc.scenario import UNCERTAINTIES, Variant
 
-HERE = Path(__file__).resolve().parent
-
-
-def load(name: str):
-    """Scenario ``name``: ``SCENARIO`` of scenarios/<name>.py, or an entry of a script's ``SCENARIOS``
-    (``wipe_demanding`` is defined in wipe.py)."""
-    script = name if (HERE / f"{name}.py").exists() else name.split("_")[0]
-    spec = importlib.util.spec_from_file_location(f"scenario_{script}", HERE / f"{script}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return getattr(module, "SCENARIOS", {}).get(name) or module.SCENARIO
-
+from scenario_lookup import load_scenario
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -44,7 +31,7 @@ def main(argv=None) -> dict:
     combos = list(itertools.product(UNCERTAINTIES, (False, True)))
     report = {}
     for scenario_name in args.scenarios.split(","):
-        scenario = load(scenario_name)
+        scenario = load_scenario(scenario_name)
         table = {}
         for name in names:
             row = {}

@@ -6,22 +6,15 @@
 from __future__ import annotations
 
 import argparse
-import importlib.util
 from pathlib import Path
 
 from wbc.experiment import make_controller, progress
 from wbc.scenario import Variant
 from wbc.view import Viewer
 
-HERE = Path(__file__).resolve().parent
+from scenario_lookup import load_module
+
 SHOTS = {"wall": 1.6, "incline": 1.6, "wipe": 1.6, "multicontact": 1.6, "make_break": 3.0}  # scenario: time (s)
-
-
-def load(name: str):
-    spec = importlib.util.spec_from_file_location(f"scenario_{name}", HERE / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def main(argv=None) -> None:
@@ -33,7 +26,7 @@ def main(argv=None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     for name, t in SHOTS.items():
         progress(f"{name} ...")
-        module = load(name)
+        module = load_module(name)
         if name == "make_break":
             result, log = module.simulate(args.controller, t + 0.05)
             robot, _, task, q0, *_ = module.build()

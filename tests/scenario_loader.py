@@ -1,15 +1,15 @@
-"""Import a script of ``scenarios/`` as a module (the scripts are not a package)."""
+"""Import a script of ``scenarios/`` as a module (the scripts are not a package), with the scenarios'
+own loader."""
 
 from __future__ import annotations
 
-import importlib.util
+import sys
 from pathlib import Path
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+if str(SCENARIOS) not in sys.path:
+    sys.path.append(str(SCENARIOS))
 
+from scenario_lookup import load_module as load_scenario  # noqa: E402
 
-def load_scenario(name: str):
-    spec = importlib.util.spec_from_file_location(f"scenario_{name}", SCENARIOS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+__all__ = ["load_scenario"]

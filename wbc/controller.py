@@ -124,6 +124,18 @@ class Controller(ABC):
             tau -= SAFE_DAMPING * np.asarray(v)[self.nv - self.na:]
         return np.clip(tau, -self.torque_limits, self.torque_limits)
 
+    @staticmethod
+    def clean_measurements(measured: Mapping[str, np.ndarray]) -> tuple[dict, Status, str]:
+        """Keep the finite 3-vector measurements; report any other as NONFINITE_MEASUREMENT (ignored)."""
+        status, message, clean = Status.OK, "", {}
+        for key, value in measured.items():
+            arr = np.asarray(value, dtype=float)
+            if arr.shape == (3,) and np.all(np.isfinite(arr)):
+                clean[key] = arr
+            else:
+                status, message = Status.NONFINITE_MEASUREMENT, f"measured force of {key!r} ignored: {value}"
+        return clean, status, message
+
     def safe_result(self, q, v, status: Status, message: str) -> ControlResult:
         return ControlResult(tau=self.safe_torque(v), qdd=np.full(self.nv, np.nan), status=status, message=message)
 

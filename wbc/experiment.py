@@ -134,6 +134,22 @@ def format_table(title: str, rows: dict[str, dict[str, float]], columns: Iterabl
     return "\n".join(lines)
 
 
+def report_results(args, title: str, results: dict, logs: dict, columns, describe=None) -> None:
+    """Print the table (and refusals), write --json and --log as the standard flags ask.  ``describe``
+    (name, result) -> str adds a line per controller."""
+    print(format_table(title, {k: v for k, v in results.items() if "refused" not in v}, columns))
+    for name, r in results.items():
+        if "refused" in r:
+            print(f"{name}: refused: {r['refused']}")
+        elif describe is not None:
+            print(f"{name}: {describe(name, r)}")
+    if args.json:
+        write_json(args.json, results)
+    if args.log:
+        for name, log in logs.items():
+            log.save(per_controller_path(args.log, name, len(logs) > 1))
+
+
 def write_json(path: str, data: dict) -> None:
     Path(path).write_text(json.dumps(data, indent=2, default=_json_default) + "\n")
 

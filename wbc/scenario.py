@@ -25,9 +25,8 @@ import robots
 from robots.robot import Robot
 from robots.scene import Surface
 from wbc import metrics
-from wbc.experiment import (RunWatcher, all_controller_names, format_table, hold_views, make_controller,
-                            per_controller_path, plot_runs, progress, run_each, scenario_parser, selected_controllers,
-                            write_json)
+from wbc.experiment import (RunWatcher, all_controller_names, hold_views, make_controller, per_controller_path,
+                            plot_runs, progress, report_results, run_each, scenario_parser, selected_controllers)
 from wbc.hybrid import HybridTask
 from wbc.ik import solve_ik
 from wbc.log import RunLog
@@ -236,15 +235,7 @@ def main(scenario: ContactScenario, argv=None) -> dict:
     columns = columns + tuple(sorted(extra_columns - set(columns)))
     title = (f"{scenario.name}: {args.duration:g} s, profile {args.profile}, uncertainty {args.uncertainty}, "
              f"force {'feedback' if args.force_feedback else 'feed-forward'} (metrics after {scenario.settle} s)")
-    print(format_table(title, {k: v for k, v in results.items() if "refused" not in v}, columns))
-    for name, r in results.items():
-        if "refused" in r:
-            print(f"{name}: refused: {r['refused']}")
-    if args.json:
-        write_json(args.json, results)
-    if args.log:
-        for name, log in logs.items():
-            log.save(per_controller_path(args.log, name, len(logs) > 1))
+    report_results(args, title, results, logs, columns)
     if args.plot and logs:
         plot_scenario(scenario, logs, args.plot)
     hold_views(watchers)

@@ -311,14 +311,7 @@ class HybridLaw(Controller):
         raise NotImplementedError
 
     def _compute(self, q: np.ndarray, v: np.ndarray, t: float, measured: Mapping[str, np.ndarray]) -> ControlResult:
-        status, message = Status.OK, ""
-        clean = {}
-        for key, value in measured.items():
-            arr = np.asarray(value, dtype=float)
-            if arr.shape == (3,) and np.all(np.isfinite(arr)):
-                clean[key] = arr
-            else:
-                status, message = Status.NONFINITE_MEASUREMENT, f"measured force of {key!r} ignored: {value}"
+        clean, status, message = self.clean_measurements(measured)
         t0 = time.perf_counter()
         self.state.update(q, v)
         t1 = time.perf_counter()
