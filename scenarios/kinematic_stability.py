@@ -112,14 +112,26 @@ def stability_map(robot, kp: float, kv: float, step: float = 5.0, margin: float 
     return out
 
 
-def simulate(robot, q_deg, kp: float, kv: float, duration: float = 1.0, perturbation: float = 1e-3) -> dict:
-    """Run both laws in MuJoCo (free space) from q_deg + perturbation (rad), at rest."""
+def simulate(robot, q_deg, kp: float, kv: float, duration: float = 1.0, perturbation: float = 1e-3,
+             view: bool = False, record: str | None = None, watchers: list | None = None) -> dict:
+    """Run both laws in MuJoCo (free space) from q_deg + perturbation (rad), at rest; ``view`` / ``record``
+    (an HTML path, one file per law) attach a meshcat view / replay."""
+    from wbc.experiment import RunWatcher, per_controller_path
+
     q_ref = np.deg2rad(np.asarray(q_deg, float))
     laws = build_laws(robot, q_ref, kp, kv)
     q0 = q_ref + perturbation * np.array([1.0, -1.0])
     res = {}
     for name, law in laws.items():
-        log = wbc.run(law, robot, duration, q0, contacts={})
+        watcher = None
+        if view or record:
+            watcher = RunWatcher(robot, law, q0, view, per_controller_path(record, name, True) if record else None,
+                                 targets={})
+        log = wbc.run(law, robot, duration, q0, contacts={}, on_tick=None if watcher is None else watcher.on_tick)
+        if watcher is not None:
+            watcher.finish(log)
+            if watchers is not None:
+                watchers.append(watcher)
         dev = np.abs(log.q - q_ref).max(axis=1)
         above = np.flatnonzero(dev > 0.1)
         z_err = np.abs(log.tool[:, 2] - log.tool[0, 2])
@@ -182,6 +194,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--duration", type=float, default=1.0, help="MuJoCo run length (s)")
     ap.add_argument("--perturbation", type=float, default=1e-3, help="initial joint offset of the MuJoCo run (rad)")
     ap.add_argument("--no-sim", action="store_true", help="skip the MuJoCo run")
+    ap.add_argument("--view", action="store_true", help="watch the MuJoCo runs live in meshcat")
+    ap.add_argument("--record", metavar="PATH.html", help="write HTML replays of the MuJoCo runs (one per law)")
     args = ap.parse_args(argv)
     if not (args.kp > 0 and args.kv >= 0 and args.step > 0):
         ap.error("need kp > 0, kv >= 0 and step > 0")
@@ -204,7 +218,9 @@ def main(argv=None) -> dict:
         print("\nRaibert–Craig is undefined there (J singular): no MuJoCo run")
         args.no_sim = True
     if not args.no_sim:
-        sim = simulate(robot, demo_q, args.kp, args.kv, args.duration, args.perturbation)
+        watchers: list = []
+        sim = simulate(robot, demo_q, args.kp, args.kv, args.duration, args.perturbation, args.view, args.record,
+                       watchers)
         print(f"\nMuJoCo, free space, from Q = ({demo_q[0]:.1f}, {demo_q[1]:.1f}) deg + {args.perturbation} rad, "
               f"{args.duration} s:")
         for name, s in sim.items():
@@ -222,6 +238,10 @@ def main(argv=None) -> dict:
     if args.plot:
         plot(result, args.plot, demo_q)
         print(f"wrote {args.plot}")
+    if not args.no_sim:
+        from wbc.experiment import hold_views
+
+        hold_views(watchers)
     return result
 
 

@@ -40,6 +40,19 @@ def main(argv=None) -> None:
                         meshes="visual")
         viewer.snapshot(log, out / f"{name}.png", t=t)
         progress(f"    {out / f'{name}.png'}")
+    progress("kinematic_stability ...")  # Raibert–Craig diverging from its worst configuration
+    import tempfile
+
+    import robots
+    from wbc.view import screenshot
+
+    ks = load_module("kinematic_stability")
+    with tempfile.TemporaryDirectory() as tmp:
+        arm = robots.load("planar_2r")
+        worst = ks.stability_map(arm, 100.0, 20.0)["raibert_craig"]["at_q"]
+        ks.simulate(arm, worst, 100.0, 20.0, record=f"{tmp}/ks.html")
+        screenshot(f"{tmp}/ks_raibert_craig.html", out / "kinematic_stability.png", budget_ms=400)
+    progress(f"    {out / 'kinematic_stability.png'}")
 
 
 if __name__ == "__main__":
