@@ -94,7 +94,10 @@ class ContactScenario:
         extras = () if self.extra is None else tuple(self.extra(nominal, q0))
         others = tuple(c.surface for c in extras)
         true_offset = SURFACE_ERROR_M if variant.uncertainty == "surface" else 0.0
-        sim_robot = robots.load(self.robot_name, surfaces=(self.surface(true_offset),) + others, **self.robot_params)
+        if others or true_offset:  # the simulated scene differs from the nominal one
+            sim_robot = robots.load(self.robot_name, surfaces=(self.surface(true_offset),) + others, **self.robot_params)
+        else:
+            sim_robot = nominal
         model = None
         if variant.uncertainty == "masses":
             model = scale_link_masses(sim_robot.model, alternating_factors(sim_robot.model.njoints - 1, MASS_SPREAD))
