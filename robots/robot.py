@@ -35,7 +35,7 @@ class Robot:
         contact_geoms: for each contact frame, the MuJoCo geom that touches; only these geoms collide.
         surfaces: the environment surfaces of the scene (WORLD frame), also MuJoCo geoms of the same names.
         torque_limits: symmetric actuator limits |τ_i| ≤ torque_limits[i] (N m).
-        source: what both models were built from (the MJCF text or the URDF path).
+        source: the text both models were built from (MJCF for the planar arms, URDF for the Panda).
         plane: for planar robots, the indices (x, z) of the WORLD axes of the motion plane; None in 3-D.
     """
 

@@ -35,6 +35,8 @@ class ContactForceTask(Task):
         self.kp = float(check_gain(self.name, "kp", kp)[0])
         self.ki = float(check_gain(self.name, "ki", ki)[0])
         self.weight = check_weight(self.name, weight)
+        if not (np.isfinite(integral_limit) and integral_limit > 0):
+            raise ValueError(f"{self.name}: integral_limit must be finite and > 0 (N s), got {integral_limit}")
         self.integral_limit = float(integral_limit)
         self.integral = np.zeros(self.dim)
 
@@ -50,8 +52,11 @@ class ContactForceTask(Task):
     def commanded_force(self, tick: TickInput) -> np.ndarray:
         """The force asked of the QP this tick (N, contact basis), updating the integral."""
         ref = np.atleast_1d(np.asarray(self.reference(tick.t), dtype=float))
+        if not self.contact.active:  # a broken contact forgets its integral
+            self.integral[:] = 0.0
+            return ref
         measured = tick.measured.get(self.contact.name)
-        if measured is None or (self.kp == 0.0 and self.ki == 0.0) or not self.contact.active:
+        if measured is None or (self.kp == 0.0 and self.ki == 0.0):
             return ref
         err = ref - self.contact.basis.T @ np.asarray(measured, dtype=float)
         self.integral = np.clip(self.integral + err * tick.dt, -self.integral_limit, self.integral_limit)

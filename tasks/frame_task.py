@@ -46,8 +46,8 @@ class FrameTask(Task):
 
     Args:
         frame: pinocchio frame name.
-        position: motion reference for the frame origin (WORLD, m) or a constant 3-vector; None = current
-            position at the first tick (only if no linear axis is selected).
+        position: motion reference for the frame origin (WORLD, m) or a constant 3-vector; required when a
+            linear axis is selected, ignored (may be None) otherwise.
         orientation: 3x3 rotation (WORLD) or a callable t -> (R, ω, ω̇); None if no angular axis is used.
         mask: six 0/1 flags (x, y, z, rx, ry, rz) of the task axes to control.
         axes: 3x3 rotation whose columns are the task axes in WORLD (for masks in a tilted frame).
@@ -70,8 +70,8 @@ class FrameTask(Task):
         self.axes = np.eye(3) if axes is None else np.array(axes, dtype=float)
         if self.axes.shape != (3, 3) or not np.allclose(self.axes.T @ self.axes, np.eye(3), atol=1e-9):
             raise ValueError(f"{self.name}: axes must be a 3x3 rotation matrix")
-        self.kp = np.broadcast_to(check_gain(self.name, "kp", kp), (6,)).copy()
-        self.kd = np.broadcast_to(check_gain(self.name, "kd", kd), (6,)).copy()
+        self.kp = self._six(check_gain(self.name, "kp", kp), "kp")
+        self.kd = self._six(check_gain(self.name, "kd", kd), "kd")
         self.weight = check_weight(self.name, weight)
         if mask[:3].any():
             if position is None:
@@ -84,8 +84,13 @@ class FrameTask(Task):
                 raise ValueError(f"{self.name}: an angular axis is selected but no orientation reference is given")
         self.orientation = _as_orientation_reference(orientation, self.name)
         self._index = -1
-        self._err = np.zeros(6)
         self._acc = np.zeros(6)
+
+    def _six(self, gain: np.ndarray, label: str) -> np.ndarray:
+        """A gain per task axis (x, y, z, rx, ry, rz) from 1 or 6 values."""
+        if gain.size not in (1, 6):
+            raise ValueError(f"{self.name}: {label} needs 1 or 6 values (x, y, z, rx, ry, rz), got {gain.size}")
+        return np.broadcast_to(gain, (6,)).copy()
 
     def set_position(self, reference) -> None:
         """Replace the position reference (motion reference or constant 3-vector)."""
@@ -139,24 +144,34 @@ class FrameTask(Task):
 
 
 class FramePositionTask(FrameTask):
-    """Track a frame origin's position on the axes ``mask`` (three flags x, y, z of the task axes)."""
+    """Track a frame origin's position on the axes ``mask`` (three flags x, y, z of the task axes);
+    ``kp``, ``kd`` are scalars or three values."""
 
     def __init__(self, frame: str, position, mask: Sequence[int] = (1, 1, 1), axes=None, kp=100.0, kd=20.0,
                  weight: float = 1.0, name: str | None = None):
         mask = tuple(mask)
         if len(mask) != 3:
             raise ValueError(f"position task on {frame!r}: mask needs three flags (x, y, z), got {mask}")
-        super().__init__(frame, position=position, mask=mask + (0, 0, 0), axes=axes, kp=kp, kd=kd, weight=weight,
-                         name=name or f"position_task[{frame}]")
+        super().__init__(frame, position=position, mask=mask + (0, 0, 0), axes=axes, kp=_pad(kp, 0.0, True),
+                         kd=_pad(kd, 0.0, True), weight=weight, name=name or f"position_task[{frame}]")
 
 
 class FrameOrientationTask(FrameTask):
-    """Track a frame's orientation on the axes ``mask`` (three flags rx, ry, rz of the task axes)."""
+    """Track a frame's orientation on the axes ``mask`` (three flags rx, ry, rz of the task axes);
+    ``kp``, ``kd`` are scalars or three values."""
 
     def __init__(self, frame: str, orientation, mask: Sequence[int] = (1, 1, 1), axes=None, kp=100.0, kd=20.0,
                  weight: float = 1.0, name: str | None = None):
         mask = tuple(mask)
         if len(mask) != 3:
             raise ValueError(f"orientation task on {frame!r}: mask needs three flags (rx, ry, rz), got {mask}")
-        super().__init__(frame, orientation=orientation, mask=(0, 0, 0) + mask, axes=axes, kp=kp, kd=kd,
-                         weight=weight, name=name or f"orientation_task[{frame}]")
+        super().__init__(frame, orientation=orientation, mask=(0, 0, 0) + mask, axes=axes, kp=_pad(kp, 0.0, False),
+                         kd=_pad(kd, 0.0, False), weight=weight, name=name or f"orientation_task[{frame}]")
+
+
+def _pad(gain, fill: float, linear: bool):
+    """Three per-axis gains of a position (linear) or orientation task as the six of a FrameTask."""
+    g = np.atleast_1d(np.asarray(gain, dtype=float))
+    if g.size != 3:
+        return gain  # a scalar (or a wrong size, which FrameTask reports)
+    return np.concatenate([g, np.full(3, fill)]) if linear else np.concatenate([np.full(3, fill), g])

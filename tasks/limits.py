@@ -4,8 +4,10 @@
 - ``JointPositionLimits``: acceleration bounds that brake in time.  With d = q_max − q the distance to
   the upper limit from where the joint will be one period ahead (d = q_max − q − v dt) and a_b the braking
   deceleration (rad/s²), the velocity the joint may have and still stop before the limit is
-  v_ok = sqrt(2 a_b d); the bound is q̈ ≤ max((v_ok − v) / dt, −a_b), so that
-  v ≤ v_ok after one control period and braking at a_b stops at the limit (mirror for the lower limit).
+  v_ok = sqrt(2 a_b d); the bound is q̈ ≤ max((v_ok − v) / dt, −a_b): v ≤ v_ok after one control period
+  whenever braking at a_b can achieve that, and braking at a_b then stops at the limit (mirror for the lower
+  limit).  A joint already faster than v_ok + a_b dt is braked at a_b only, and may overshoot: the clamp
+  keeps the rows feasible for torque-limited robots.
 - ``JointVelocityLimits``: (−v_max − v) / dt ≤ q̈ ≤ (v_max − v) / dt (rad/s).
 Bounds that cross (a state already outside its limits) are replaced by their midpoint, so the rows stay
 feasible and push back inside.

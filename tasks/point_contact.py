@@ -139,10 +139,6 @@ class PointContact(Contact):
     def bind(self, layout: Layout, state: RobotState) -> None:
         self._index = state.register_frame(self.frame)
 
-    def jacobian(self, state: RobotState) -> np.ndarray:
-        """J_c = Bᵀ J_lin (dim x nv), the contact Jacobian in the contact basis."""
-        return self.basis.T @ state.J[self._index][:3]
-
     def force_jacobian(self, state: RobotState, Jc: np.ndarray) -> np.ndarray:
         """The map from λ_c to joint torques, transposed (dim x nv): J_c, or for a sliding contact
         (n − μ ŝ)ᵀ J_lin."""

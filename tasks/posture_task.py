@@ -47,7 +47,19 @@ class PostureTask(Task):
                 dofs.append(model.joints[jid].idx_v)
             self._dofs = np.array(dofs, dtype=int)
         self.dim = len(self._dofs)
-        ref = self._reference_in
+        self.reference = self._checked_reference(self._reference_in)
+        for label, g in (("kp", self.kp_in), ("kd", self.kd_in)):
+            if g.size not in (1, self.dim):
+                raise ValueError(f"{self.name}: {label} needs 1 or {self.dim} values, got {g.size}")
+        self.kp = np.broadcast_to(self.kp_in, (self.dim,)).copy()
+        self.kd = np.broadcast_to(self.kd_in, (self.dim,)).copy()
+
+    def set_reference(self, reference) -> None:
+        """Replace the target: a configuration (nq, rad) or a callable t -> (q_ref, v_ref, a_ref)."""
+        self.reference = self._checked_reference(reference)
+
+    def _checked_reference(self, ref):
+        model = self.model
         if not callable(ref):
             q = np.asarray(ref, dtype=float)
             if q.shape != (model.nq,):
@@ -59,17 +71,7 @@ class PostureTask(Task):
             raise ValueError(f"{self.name}: reference must return (q (nq={model.nq}), v (nv), a (nv))")
         if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0)) and np.all(np.isfinite(a0))):
             raise ValueError(f"{self.name}: reference is not finite at t=0")
-        self.reference = ref
-        for label, g in (("kp", self.kp_in), ("kd", self.kd_in)):
-            if g.size not in (1, self.dim):
-                raise ValueError(f"{self.name}: {label} needs 1 or {self.dim} values, got {g.size}")
-        self.kp = np.broadcast_to(self.kp_in, (self.dim,)).copy()
-        self.kd = np.broadcast_to(self.kd_in, (self.dim,)).copy()
-
-    def set_reference(self, q_ref) -> None:
-        q = np.asarray(q_ref, dtype=float)
-        zero = np.zeros(self.model.nv)
-        self.reference = lambda t: (q, zero, zero)
+        return ref
 
     def fill(self, state: RobotState, tick: TickInput, A: np.ndarray, b: np.ndarray) -> None:
         q_ref, v_ref, a_ref = self.reference(tick.t)

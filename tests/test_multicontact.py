@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from tests.scenario_loader import load_scenario
@@ -31,3 +32,22 @@ def test_projector_law_models_both_contacts():
     law = make_controller("aghili", task)
     assert [c.name for c in law.contacts] == ["tool", "forearm"]
     assert law.m == 2
+
+
+def test_extra_contacts_sticking_and_in_free_space():
+    """A sticking extra contact on a surface with friction gets a 3-D force reference padded with zero
+    tangential components; extra contacts are kept when the tool is in free space."""
+    import dataclasses
+
+    from wbc.hybrid import build_qp
+
+    _, task, q0 = multicontact.build(Variant(), 1.0)
+    rough = dataclasses.replace(task.extra_contacts[0], surface=dataclasses.replace(
+        task.extra_contacts[0].surface, mu=0.5))
+    sticking = dataclasses.replace(task, extra_contacts=(rough,), sliding=False)
+    qp = build_qp(sticking)
+    assert [c.dim for c in qp.contacts] == [3, 3]
+    res = qp.compute(q0, np.zeros(7), 1.0)
+    assert res.ok and res.forces["forearm"][2] == pytest.approx(10.0, abs=0.5)
+    free = dataclasses.replace(task, surface=None)
+    assert [c.name for c in build_qp(free).contacts] == ["forearm"]

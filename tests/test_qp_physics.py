@@ -88,8 +88,6 @@ def test_pressing_the_wall_at_rest_matches_statics(force):
     n = np.array(WALL.normal)
     g = pin.computeGeneralizedGravity(robot.model, data, q)
     np.testing.assert_allclose(res.tau, g - J.T @ n * force, atol=1e-6)
-    # the force on the robot points away from the wall: the arm pushes towards +x
-    assert n[0] < 0
 
 
 def test_friction_cone_rows_hold_when_active():
@@ -142,7 +140,7 @@ def test_joint_limits_brake_in_time():
     for _ in range(1000):
         res = ctrl.compute(q, v)
         assert res.status == Status.OK
-        # exact integration of the commanded acceleration over one control period
+        # semi-implicit Euler over one control period (as the bounds assume: q⁺ = q + (v + q̈ dt) dt)
         v = v + res.qdd * dt
         q = q + v * dt
         peak = max(peak, q[0])

@@ -37,3 +37,10 @@ def test_step_profiles():
     assert step_profile([0.0, 1.0], [1.0, 2.0])(0.999)[0] == 1.0
     smooth = smooth_step_profile([0.0, 1.0], [0.0, 10.0], ramp=0.2)
     assert smooth(1.0)[0] == 0.0 and smooth(1.1)[0] == pytest.approx(5.0) and smooth(1.3)[0] == 10.0
+
+
+def test_smooth_steps_need_a_ramp_and_one_value_per_time():
+    with pytest.raises(ValueError, match="ramp must be > 0"):
+        smooth_step_profile([0.0, 1.0], [0.0, 1.0], ramp=0.0)
+    with pytest.raises(ValueError, match="one value per switching time"):
+        smooth_step_profile([0.0, 1.0, 2.0], [0.0, 1.0])

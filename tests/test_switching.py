@@ -62,3 +62,12 @@ def test_make_break_cycle(name, mode):
     if mode == "detection":
         t_switch = result["switches"][0][0]
         assert abs(t_switch - result["first_contact_s"]) < 2e-3  # switched at the first touch
+
+
+def test_malformed_measurement_does_not_break_the_switch():
+    robot = cached_robot("planar_3r")
+    a = QPController(robot, [PostureTask(robot.q0)])
+    switch = ContactSwitch(a, a, 1.0, 2.0, mode="detection")
+    for bad in ([1.0, 2.0], "abc"):
+        res = switch.compute(robot.q0, np.zeros(3), 0.7, {"tool": bad})
+        assert res.ok and not switch.in_contact

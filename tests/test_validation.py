@@ -161,6 +161,56 @@ def test_solver_failure_returns_safe_torque():
     res = ctrl.compute(np.array([2.0, 0.0, 0.0]), np.array([50.0, 0.0, 0.0]))
     assert res.status == Status.SOLVER_FAILED
     assert np.all(np.abs(res.tau) <= 0.5) and np.all(np.isfinite(res.tau))
-    # and the next feasible tick recovers
-    ok = QPController(robot, [PostureTask(robot.q0, weight=1.0)]).compute(robot.q0, np.zeros(3))
-    assert ok.status == Status.OK
+    # and the same controller recovers at the next feasible tick
+    assert ctrl.compute(np.zeros(3), np.zeros(3)).status == Status.OK
+
+
+def test_malformed_velocity_after_a_good_tick_does_not_raise():
+    robot = cached_robot("planar_3r", "wall")
+    ctrl, q = wall_controller(robot)
+    assert ctrl.compute(q, np.zeros(3)).ok
+    res = ctrl.compute(q, [0.0, [1.0, 2.0], 0.0])  # a ragged velocity: not even an array
+    assert res.status == Status.INTERNAL_ERROR and "sequence" in res.message
+    g = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q)
+    np.testing.assert_allclose(res.tau, g, atol=1e-12)  # gravity compensation, no damping on a bad v
+
+
+def test_safe_torque_uses_the_current_configuration_when_only_v_is_bad():
+    robot = cached_robot("planar_3r", "wall")
+    ctrl, q = wall_controller(robot)
+    ctrl.compute(q, np.zeros(3))
+    q2 = q + np.array([0.5, -0.4, 0.3])
+    res = ctrl.compute(q2, np.array([np.inf, 0.0, 0.0]))
+    assert res.status == Status.NONFINITE_STATE
+    np.testing.assert_allclose(res.tau, pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q2),
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("weight", [-1.0, np.nan, np.inf])
+def test_task_weight_changed_at_run_time_is_checked(weight):
+    robot = cached_robot("planar_3r", "wall")
+    ctrl, q = wall_controller(robot)
+    ctrl.tasks[1].weight = weight
+    res = ctrl.compute(q, np.zeros(3))
+    assert res.status == Status.INVALID_TASK and "frame_task[tool]" in res.message
+
+
+def test_malformed_measurements_are_ignored():
+    robot = cached_robot("planar_3r", "wall")
+    ctrl, q = wall_controller(robot)
+    for bad in ([1.0, 2.0], "abc", None, [np.nan, 0.0, 0.0]):
+        res = ctrl.compute(q, np.zeros(3), 0.0, {"tool": bad})
+        assert res.status == Status.NONFINITE_MEASUREMENT and res.ok
+
+
+def test_a_failing_solve_is_bounded_in_iterations():
+    """A badly scaled problem (posture weight 1e-9 against a 6-D frame task on the Panda) is reported as
+    solver_failed after a bounded number of iterations, not after tens of thousands."""
+    robot = cached_robot("panda")
+    task = FrameTask("tool", position=lambda t: (np.array([0.4, 0.1, 0.5]), np.array([0.1, 0, 0]), np.zeros(3)),
+                     orientation=np.eye(3), mask=(1, 0, 1, 0, 1, 1), kp=[10, 20, 30, 40, 50, 60], weight=1.0)
+    ctrl = QPController(robot, [task, PostureTask(robot.q0, weight=1e-9)], [], [TorqueLimits(robot.torque_limits * 1e3)])
+    rng = np.random.default_rng(1)
+    res = ctrl.compute(robot.q0 + rng.uniform(-0.3, 0.3, 7), rng.uniform(-1, 1, 7))
+    assert res.status == Status.SOLVER_FAILED
+    assert 0 < res.iterations <= 2 * 300 * 20  # at most two capped attempts (warm, then cold)

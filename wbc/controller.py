@@ -24,6 +24,8 @@ from typing import Mapping
 import numpy as np
 import pinocchio as pin
 
+from wbc.state import has_free_flyer
+
 SAFE_DAMPING = 2.0  # N m s / rad, the damping of the safe torque
 
 
@@ -34,7 +36,8 @@ class Status(str, enum.Enum):
     NONFINITE_STATE = "nonfinite_state"  # q or v had a NaN or inf; safe torque returned
     BAD_STATE_SHAPE = "bad_state_shape"  # q or v had the wrong size; safe torque returned
     NONFINITE_REFERENCE = "nonfinite_reference"  # a task reference was NaN or inf; safe torque returned
-    NONFINITE_MEASUREMENT = "nonfinite_measurement"  # a measured force was NaN/inf; ignored, tick solved without it
+    NONFINITE_MEASUREMENT = "nonfinite_measurement"  # a measured force was NaN/inf or malformed; ignored, tick solved without it
+    INVALID_TASK = "invalid_task"  # a task weight changed to a negative or non-finite value; safe torque returned
     SOLVER_FAILED = "solver_failed"  # the QP solver did not converge or found the problem infeasible
     NONFINITE_SOLUTION = "nonfinite_solution"  # the solver returned NaN/inf; safe torque returned
     LAW_FAILED = "law_failed"  # a closed-form law hit a singular matrix; safe torque returned
@@ -76,7 +79,7 @@ class Controller(ABC):
     def __init__(self, model: pin.Model, torque_limits: np.ndarray):
         self.model = model
         self.nq, self.nv = model.nq, model.nv
-        self.na = self.nv - 6 if _has_free_flyer(model) else self.nv
+        self.na = self.nv - 6 if has_free_flyer(model) else self.nv
         limits = np.asarray(torque_limits, dtype=float)
         if limits.shape != (self.na,) or not np.all(limits > 0):
             raise ValueError(f"torque_limits must be {self.na} positive values (N m), got {limits}")
@@ -90,6 +93,8 @@ class Controller(ABC):
         start = time.perf_counter()
         try:
             q = np.asarray(q, dtype=float)
+            if q.shape == (self.nq,) and np.all(np.isfinite(q)):
+                self._last_finite_q = q.copy()  # the safe torque compensates gravity here
             v = np.asarray(v, dtype=float)
             if q.shape != (self.nq,) or v.shape != (self.nv,):
                 return self.safe_result(q, v, Status.BAD_STATE_SHAPE,
@@ -98,7 +103,6 @@ class Controller(ABC):
                 return self.safe_result(q, v, Status.NONFINITE_STATE, "q or v holds NaN or inf")
             if not np.isfinite(t):
                 return self.safe_result(q, v, Status.NONFINITE_STATE, f"time t={t} is not finite")
-            self._last_finite_q = q.copy()
             result = self._compute(q, v, float(t), measured_forces or {})
             if result.ok and not np.all(np.isfinite(result.tau)):
                 return self.safe_result(q, v, Status.NONFINITE_SOLUTION, "the torque held NaN or inf")
@@ -120,25 +124,24 @@ class Controller(ABC):
             return np.zeros(self.na)
         g = pin.computeGeneralizedGravity(self.model, self._gravity_data, self._last_finite_q)
         tau = g[self.nv - self.na:].copy()
-        if v is not None and np.shape(v) == (self.nv,) and np.all(np.isfinite(v)):
-            tau -= SAFE_DAMPING * np.asarray(v)[self.nv - self.na:]
+        if isinstance(v, np.ndarray) and v.dtype.kind == "f" and v.shape == (self.nv,) and np.all(np.isfinite(v)):
+            tau -= SAFE_DAMPING * v[self.nv - self.na:]  # damping only on a velocity that is a real one
         return np.clip(tau, -self.torque_limits, self.torque_limits)
 
     @staticmethod
     def clean_measurements(measured: Mapping[str, np.ndarray]) -> tuple[dict, Status, str]:
         """Keep the finite 3-vector measurements; report any other as NONFINITE_MEASUREMENT (ignored)."""
         status, message, clean = Status.OK, "", {}
-        for key, value in measured.items():
-            arr = np.asarray(value, dtype=float)
-            if arr.shape == (3,) and np.all(np.isfinite(arr)):
+        for key, value in (measured or {}).items():
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                arr = None
+            if arr is not None and arr.shape == (3,) and np.all(np.isfinite(arr)):
                 clean[key] = arr
             else:
-                status, message = Status.NONFINITE_MEASUREMENT, f"measured force of {key!r} ignored: {value}"
+                status, message = Status.NONFINITE_MEASUREMENT, f"measured force of {key!r} ignored: {value!r}"
         return clean, status, message
 
     def safe_result(self, q, v, status: Status, message: str) -> ControlResult:
         return ControlResult(tau=self.safe_torque(v), qdd=np.full(self.nv, np.nan), status=status, message=message)
-
-
-def _has_free_flyer(model: pin.Model) -> bool:
-    return model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"

@@ -75,6 +75,7 @@ class QPFormulation:
         self.l = np.zeros(self.n_in)
         self.u = np.zeros(self.n_in)
         self.Jc = np.zeros((layout.n_forces, nv))
+        self.weights_ok = True
         self._contact_C = {c.name: np.zeros((c.n_in, c.dim)) for c in self.contacts}
         self._eye = {d: np.eye(d) for d in (1, 2, 3, 6)}
         self._selection = np.zeros((na, nv))
@@ -119,6 +120,9 @@ class QPFormulation:
             ineq = slice(row_in, row_in + con.n_in)
             con.fill(st, tick, self.C[ineq], self.l[ineq], self.u[ineq])
             row_in += con.n_in
+        self.weights_ok = bool(np.all(np.isfinite(self.w_task)) and np.all(self.w_task >= 0))
+        if not self.weights_ok:  # a weight changed at run time to a bad value: the caller reports it
+            return
         WA = self.A_task * self.w_task[:, None]
         np.matmul(self.A_task.T, WA, out=self.H)
         self.H *= 2.0

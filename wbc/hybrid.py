@@ -162,6 +162,13 @@ class HybridTask:
         return e6[rows], v6[rows], a6[rows]
 
 
+def _normal_only(normal_force, dim: int):
+    """A contact-basis force reference from a normal-force one: zero tangential components (basis [t.., n])."""
+    if dim == 1:
+        return normal_force
+    return lambda t: np.concatenate([np.zeros(dim - 1), np.atleast_1d(normal_force(t))])
+
+
 def build_qp(task: HybridTask, solver: str = "proxsuite", dt: float = 1e-3, force_weight: float = 10.0,
              motion_weight: float = 1.0, posture_weight: float = 1e-3, torque_weight: float = 1e-6,
              joint_limits: bool = True, name: str = "qp"):
@@ -177,17 +184,14 @@ def build_qp(task: HybridTask, solver: str = "proxsuite", dt: float = 1e-3, forc
         contacts.append(contact)
         axes = task.surface.rotation  # columns t1, t2, n
         lin_mask = (1, 1, 0)
-        if contact.dim > 1:  # a friction force: track the full force (normal reference, zero tangential)
-            ref = lambda t: np.concatenate([np.zeros(contact.dim - 1), task.normal_force(t)])  # noqa: E731
-        else:
-            ref = task.normal_force
+        ref = _normal_only(task.normal_force, contact.dim)
         pieces.append(ContactForceTask(contact, ref, kp=task.force_kp, ki=task.force_ki, weight=force_weight))
-        for extra, point in zip(task.extra_contacts, task.extra_point_contacts()):
-            contacts.append(point)
-            pieces.append(ContactForceTask(point, extra.normal_force, kp=task.force_kp, ki=task.force_ki,
-                                           weight=force_weight, name=f"force_task[{extra.name}]"))
     else:
         axes, lin_mask = np.eye(3), (1, 1, 1)
+    for extra, point in zip(task.extra_contacts, task.extra_point_contacts()):
+        contacts.append(point)
+        pieces.append(ContactForceTask(point, _normal_only(extra.normal_force, point.dim), kp=task.force_kp,
+                                       ki=task.force_ki, weight=force_weight, name=f"force_task[{extra.name}]"))
     if robot.plane is not None:  # in-plane axes only: the tangent in the plane and the rotation about y
         free_axes = [i for i in range(2) if abs(axes[1, i]) < 0.5] if task.surface is not None else [0, 2]
         lin_mask = tuple(1 if i in free_axes else 0 for i in range(3))

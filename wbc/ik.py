@@ -13,7 +13,7 @@ def solve_ik(model: pin.Model, frame: str, position, rotation=None, q_init=None,
     """A configuration that puts ``frame`` at ``position`` (WORLD, m) and, if given, ``rotation`` (3x3).
 
     ``rows`` picks the rows of the 6-D error (x, y, z, rx, ry, rz) to satisfy (default: all that are
-    specified).  Angles of one-dof revolute joints are wrapped by whole turns into [-π, π).  Raises
+    specified).  Angles of one-dof revolute joints are shifted by whole turns into their limits.  Raises
     ValueError if the target is not reached to ``tol`` or the result is outside the joint limits.
     """
     if not model.existFrame(frame):
@@ -40,12 +40,18 @@ def solve_ik(model: pin.Model, frame: str, position, rotation=None, q_init=None,
 
 
 def _wrapped_within_limits(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """Shift each one-dof revolute angle by whole turns into its limits (nearest to 0 when several fit);
+    raise if some joint fits in no shift."""
     q = q.copy()
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
     for j in model.joints[1:]:
         if j.shortname() in ("JointModelRY", "JointModelRX", "JointModelRZ", "JointModelRevoluteUnaligned"):
             i = j.idx_q
-            q[i] = (q[i] + np.pi) % (2 * np.pi) - np.pi
-    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+            base = (q[i] + np.pi) % (2 * np.pi) - np.pi  # any number of turns away, then the shifts that fit
+            candidates = [base + 2 * np.pi * k for k in range(-2, 3)]
+            inside = [c for c in candidates if lo[i] - 1e-9 <= c <= hi[i] + 1e-9]
+            if inside:
+                q[i] = min(inside, key=abs)
     if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
         raise ValueError(f"inverse kinematics found q = {np.round(q, 3)} outside the joint limits; try another q_init")
     return q

@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.controller import ControlResult, Controller, Status
+from wbc.state import has_free_flyer
 from wbc.formulation import QPFormulation
 from wbc.protocol import Constraint, Contact, Task, TickInput
 from wbc.solvers import QPSolver, make_solver
@@ -33,8 +34,9 @@ class QPController(Controller):
                  constraints: Sequence[Constraint] = (), solver: str | QPSolver = "proxsuite", dt: float = 1e-3,
                  torque_limits=None, regularization: float = 0.0, name: str = "qp"):
         model = robot if isinstance(robot, pin.Model) else robot.model
-        if torque_limits is None:
-            torque_limits = robot.torque_limits if hasattr(robot, "torque_limits") else model.effortLimit
+        if torque_limits is None:  # a bare model: its effort limits on the actuated joints (not the free flyer)
+            skip = 6 if has_free_flyer(model) else 0
+            torque_limits = robot.torque_limits if hasattr(robot, "torque_limits") else model.effortLimit[skip:]
         super().__init__(model, torque_limits)
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"control period dt must be > 0 (s), got {dt}")
@@ -74,6 +76,9 @@ class QPController(Controller):
         t1 = time.perf_counter()
         f.assemble(TickInput(t=t, measured=clean, dt=self.dt))
         t2 = time.perf_counter()
+        if not f.weights_ok:
+            bad = [t.name for t in f.tasks if not (np.isfinite(t.weight) and t.weight >= 0)]
+            return self.safe_result(q, v, Status.INVALID_TASK, f"task weights must be finite and >= 0: {bad}")
         if not (np.all(np.isfinite(f.b_task)) and np.all(np.isfinite(f.b))):
             bad = [n for n, rows in f.task_rows.items() if not np.all(np.isfinite(f.b_task[rows]))]
             return self.safe_result(q, v, Status.NONFINITE_REFERENCE, f"non-finite target in {bad or 'contact rows'}")

@@ -115,6 +115,10 @@ def smooth_step_profile(times, values, ramp: float = 0.1) -> ForceReference:
     """Like ``step_profile`` but each change is a C¹ cosine ramp of ``ramp`` seconds."""
     times = np.asarray(times, dtype=float)
     values = [np.atleast_1d(np.asarray(v, dtype=float)) for v in values]
+    if len(times) != len(values):
+        raise ValueError("smooth_step_profile needs one value per switching time")
+    if not (np.isfinite(ramp) and ramp > 0):
+        raise ValueError(f"smooth_step_profile ramp must be > 0 (s), got {ramp}")
 
     def ref(t: float):
         out = values[0].copy()

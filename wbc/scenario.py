@@ -9,7 +9,8 @@ Metrics (computed from MuJoCo's data in the log, after ``settle`` seconds):
   motion_rms_m     RMS of the tool centre's distance to its reference, tangential part only (m);
   effort_Nm2s      ∫ ‖τ‖² dt of the applied torques;  peak_torque_Nm  max |τ_i| commanded;
   torque_violation fraction of ticks with a commanded |τ_i| beyond its limit (MuJoCo clamps it);
-  cone_violation   fraction of ticks with MuJoCo's contact force outside ‖f_t‖ ≤ μ f_n (+1 % slack);
+  cone_violation   fraction of ticks with MuJoCo's contact force outside ‖f_t‖ ≤ μ f_n (+1 % slack); with the
+                   simulation's kinetic friction this only happens when the tool bounces;
   contact_loss     fraction of ticks without contact;  failed_ticks  ticks on the safe torque.
 """
 

@@ -1,7 +1,11 @@
 """QP solver back ends behind one call:  minimise ½ xᵀH x + gᵀx  s.t.  A x = b,  l ≤ C x ≤ u.
 
 - ``ProxsuiteSolver`` (default, name ``"proxsuite"``): proxsuite's dense ProxQP object, built once at the
-  first solve and then updated (``update``) and warm-started from the previous solution each tick.
+  first solve and then updated (``update``) and warm-started from the previous solution each tick (a
+  warm-started solve that fails is retried once from a cold start before a failure is reported).  Its
+  iterations are capped (300 outer, 20 inner per outer) so that a problem it cannot solve fails in bounded
+  time and the controller returns its safe torque (measured: a badly scaled Panda QP, posture weight
+  1e-9, fails after 10.5 ms instead of 137 ms uncapped; one that needs 132 outer iterations still solves).
 - ``QpsolversSolver``: any back end of the ``qpsolvers`` package by name (``osqp``, ``daqp``,
   ``quadprog``, ``clarabel``, ``piqp``, ``proxqp``); two-sided rows become G x ≤ h rows.
 """
@@ -43,42 +47,57 @@ class ProxsuiteSolver(QPSolver):
 
     name = "proxsuite"
 
-    def __init__(self, eps_abs: float = 1e-10, max_iter: int = 1000):
+    def __init__(self, eps_abs: float = 1e-10, max_iter: int = 300, max_iter_in: int = 20):
         import proxsuite
 
         self._proxsuite = proxsuite
         self.eps_abs = eps_abs
-        self.max_iter = max_iter
+        self.max_iter = max_iter  # outer (proximal) iterations
+        self.max_iter_in = max_iter_in  # inner iterations per outer one: together they bound a failing solve
         self._qp = None
 
     def reset(self) -> None:
         self._qp = None
+
+    def _cold_qp(self, H, g, A, b, C, l, u):
+        """A new QP object, initialised from the equality-constrained initial guess (proxsuite's default:
+        starting from x = 0 instead reports false primal infeasibility on some contact QPs, e.g. Solo-12)."""
+        proxqp = self._proxsuite.proxqp
+        qp = proxqp.dense.QP(H.shape[0], A.shape[0], C.shape[0])
+        qp.settings.eps_abs = self.eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.max_iter = self.max_iter
+        qp.settings.max_iter_in = self.max_iter_in
+        qp.settings.verbose = False
+        qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+        qp.init(H, g, A, b, C, l, u)
+        return qp
 
     def solve(self, H, g, A, b, C, l, u) -> SolveOutput:
         proxqp = self._proxsuite.proxqp
         l = np.clip(l, -BIG, BIG)
         u = np.clip(u, -BIG, BIG)
         start = time.perf_counter()
-        if self._qp is None:
-            n, n_eq, n_in = H.shape[0], A.shape[0], C.shape[0]
-            qp = proxqp.dense.QP(n, n_eq, n_in)
-            qp.settings.eps_abs = self.eps_abs
-            qp.settings.eps_rel = 0.0
-            qp.settings.max_iter = self.max_iter
-            qp.settings.verbose = False
-            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            qp.init(H, g, A, b, C, l, u)
-            self._qp = qp
-        else:
+        warm = self._qp is not None
+        if warm:
             self._qp.update(H, g, A, b, C, l, u)
+        else:
+            self._qp = self._cold_qp(H, g, A, b, C, l, u)
         self._qp.solve()
+        iterations = int(self._qp.results.info.iter)
+        if warm and self._qp.results.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
+            self._qp = self._cold_qp(H, g, A, b, C, l, u)  # one cold retry before reporting a failure
+            self._qp.solve()
+            iterations += int(self._qp.results.info.iter)
         elapsed = time.perf_counter() - start
         info = self._qp.results.info
         ok = info.status == proxqp.QPSolverOutput.PROXQP_SOLVED
         x = self._qp.results.x.copy()
-        if not ok:
+        if ok:  # the next tick starts from this solution
+            self._qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        else:
             self._qp = None  # do not warm start from a failed solve
-        return SolveOutput(x if ok else None, ok, str(info.status).split(".")[-1], int(info.iter), elapsed)
+        return SolveOutput(x if ok else None, ok, str(info.status).split(".")[-1], iterations, elapsed)
 
 
 class QpsolversSolver(QPSolver):

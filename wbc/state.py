@@ -18,6 +18,11 @@ import pinocchio as pin
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
+def has_free_flyer(model: pin.Model) -> bool:
+    """True for a floating-base model (its first joint is a free flyer: 6 unactuated dofs)."""
+    return model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
+
+
 class RobotState:
     """Kinematics and dynamics of ``model`` at the latest (q, v), for the frames registered with it."""
 
@@ -37,7 +42,7 @@ class RobotState:
         self.drift: list[np.ndarray] = []
         self.velocity: list[np.ndarray] = []
         self.placement: list[pin.SE3] = []
-        self.floating_base = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
+        self.floating_base = has_free_flyer(model)
 
     def register_frame(self, name: str) -> int:
         """Ask for frame ``name`` to be computed each update; returns its index in this state's lists."""
@@ -77,7 +82,3 @@ class RobotState:
         self.M[:] = data.M
         self.M[self._lower] = self.M.T[self._lower]
         self.h[:] = pin.nonLinearEffects(model, data, self.q, self.v)
-
-    def gravity(self, q: np.ndarray) -> np.ndarray:
-        """Generalised gravity torques g(q) (N m); used by fallbacks, not on the nominal path."""
-        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()

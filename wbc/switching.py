@@ -77,7 +77,8 @@ class ContactSwitch(Controller):
 
     def _compute(self, q, v, t, measured) -> ControlResult:
         was = self.in_contact
-        self._switch(t, measured)
+        clean, _, _ = self.clean_measurements(measured)  # a malformed reading cannot trigger a switch
+        self._switch(t, clean)
         if self.in_contact != was:
             (self.contact if self.in_contact else self.free).reset()
             if self.in_contact:
