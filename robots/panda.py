@@ -55,6 +55,16 @@ def panda_urdf_text() -> str:
     return re.sub(r"package://example-robot-data/", str(share) + "/", text)
 
 
+def _contact_sphere(body, site_name: str, geom_name: str, position, radius: float, rgba) -> None:
+    """A massless contact sphere (geom) and a site at its centre on a MuJoCo body (position in its frame, m)."""
+    site = body.add_site()
+    site.name, site.pos = site_name, position
+    g = body.add_geom()
+    g.name, g.type, g.size, g.pos = geom_name, mujoco.mjtGeom.mjGEOM_SPHERE, [radius, 0, 0], position
+    g.mass = 0.0
+    g.rgba = rgba
+
+
 def panda(surfaces: tuple[Surface, ...] = (), q0=Q0, tool_mass: float = 0.0) -> Robot:
     """Load the Panda (7 joints, fingers locked) with a spherical tool and the given scene surfaces.
 
@@ -88,25 +98,15 @@ def panda(surfaces: tuple[Surface, ...] = (), q0=Q0, tool_mass: float = 0.0) -> 
         spec.delete(e)
     zero_passive_terms(spec)
     link7 = spec.body("panda_link7")
-    site = link7.add_site()
-    site.name, site.pos = "tool", TOOL_OFFSET
-    g = link7.add_geom()
-    g.name, g.type, g.size, g.pos = "tool_tip", mujoco.mjtGeom.mjGEOM_SPHERE, [TOOL_RADIUS, 0, 0], TOOL_OFFSET
-    g.mass = 0.0
-    g.rgba = [0.9, 0.3, 0.1, 1.0]
+    _contact_sphere(link7, "tool", "tool_tip", TOOL_OFFSET, TOOL_RADIUS, [0.9, 0.3, 0.1, 1.0])
     if tool_mass > 0:
         head = link7.add_body()
         head.name, head.pos, head.ipos = "tool_head", [0.0, 0.0, 0.0], TOOL_OFFSET  # welded to link7
         head.mass = tool_mass
         head.inertia = list(np.diag(head_inertia * tool_mass))
         head.explicitinertial = True
-    body5 = spec.body("panda_link5")
-    site = body5.add_site()
-    site.name, site.pos = "forearm", FOREARM_OFFSET
-    g = body5.add_geom()
-    g.name, g.type, g.size, g.pos = "forearm_pad", mujoco.mjtGeom.mjGEOM_SPHERE, [FOREARM_RADIUS, 0, 0], FOREARM_OFFSET
-    g.mass = 0.0
-    g.rgba = [0.9, 0.6, 0.1, 1.0]
+    _contact_sphere(spec.body("panda_link5"), "forearm", "forearm_pad", FOREARM_OFFSET, FOREARM_RADIUS,
+                    [0.9, 0.6, 0.1, 1.0])
     only_contact_geoms_collide(spec, ("tool_tip", "forearm_pad"))
     add_surfaces(spec, tuple(surfaces))
     limits = np.array(model.effortLimit, dtype=float)
