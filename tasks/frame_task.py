@@ -84,7 +84,7 @@ class FrameTask(Task):
                 raise ValueError(f"{self.name}: an angular axis is selected but no orientation reference is given")
         self.orientation = _as_orientation_reference(orientation, self.name)
         self._index = -1
-        self._acc = np.zeros(6)
+        self._target6 = np.zeros(6)
 
     def _six(self, gain: np.ndarray, label: str) -> np.ndarray:
         """A gain per task axis (x, y, z, rx, ry, rz) from 1 or 6 values."""
@@ -105,42 +105,31 @@ class FrameTask(Task):
         self._R6T = np.kron(np.eye(2), self.axes.T)  # blockdiag(Rᵀ, Rᵀ)
         self._J6 = np.zeros((6, layout.nv))
 
-    def desired_acceleration(self, state: RobotState, t: float) -> np.ndarray:
-        """The commanded spatial acceleration (6, WORLD axes) before rotation into the task axes."""
+    def _target(self, state: RobotState, t: float) -> np.ndarray:
+        """The commanded acceleration in task axes (6: linear, angular): feed-forward + PD, per axis."""
         k = self._index
         vel = state.velocity[k]
-        acc = self._acc
-        acc[:] = 0.0
+        R = self.axes
+        target = self._target6
+        target[:] = 0.0
         if self.position is not None:
             p_ref, v_ref, a_ref = self.position(t)
-            p = state.placement[k].translation
-            e = self.axes.T @ (np.asarray(p_ref) - p)
-            de = self.axes.T @ (np.asarray(v_ref) - vel[:3])
-            acc[:3] = self.axes @ (self.axes.T @ np.asarray(a_ref) + self.kd[:3] * de + self.kp[:3] * e)
+            e = R.T @ (np.asarray(p_ref) - state.placement[k].translation)
+            de = R.T @ (np.asarray(v_ref) - vel[:3])
+            target[:3] = R.T @ np.asarray(a_ref) + self.kd[:3] * de + self.kp[:3] * e
         if self.orientation is not None:
             R_ref, w_ref, dw_ref = self.orientation(t)
-            e = self.axes.T @ pin.log3(np.asarray(R_ref) @ state.placement[k].rotation.T)
-            de = self.axes.T @ (np.asarray(w_ref) - vel[3:])
-            acc[3:] = self.axes @ (self.axes.T @ np.asarray(dw_ref) + self.kd[3:] * de + self.kp[3:] * e)
-        return acc
+            e = R.T @ pin.log3(np.asarray(R_ref) @ state.placement[k].rotation.T)
+            de = R.T @ (np.asarray(w_ref) - vel[3:])
+            target[3:] = R.T @ np.asarray(dw_ref) + self.kd[3:] * de + self.kp[3:] * e
+        return target
 
     def fill(self, state: RobotState, tick: TickInput, A: np.ndarray, b: np.ndarray) -> None:
         k = self._index
-        acc = self.desired_acceleration(state, tick.t) - state.drift[k]
-        # rotate both halves of the 6-row Jacobian and target into the task axes, keep the masked rows
+        # both halves of the 6-row Jacobian and of the drift in the task axes; keep the masked rows
         np.matmul(self._R6T, state.J[k], out=self._J6)
         A[:, : self._nv] = self._J6[self.rows]
-        b[:] = (self._R6T @ acc)[self.rows]
-
-    def error(self, state: RobotState, t: float) -> np.ndarray:
-        """Tracking error (6, task axes): position (m) then orientation (rad)."""
-        k = self._index
-        err = np.zeros(6)
-        if self.position is not None:
-            err[:3] = self.axes.T @ (np.asarray(self.position(t)[0]) - state.placement[k].translation)
-        if self.orientation is not None:
-            err[3:] = self.axes.T @ pin.log3(np.asarray(self.orientation(t)[0]) @ state.placement[k].rotation.T)
-        return err
+        b[:] = (self._target(state, tick.t) - self._R6T @ state.drift[k])[self.rows]
 
 
 class FramePositionTask(FrameTask):

@@ -60,9 +60,6 @@ class RobotState:
         self.placement.append(pin.SE3.Identity())
         return idx
 
-    def frame_index(self, name: str) -> int:
-        return self._frame_index[name]
-
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Recompute everything at (q, v).  q: configuration (nq), v: velocity (nv, tangent space)."""
         model, data = self.model, self.data
