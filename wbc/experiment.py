@@ -13,7 +13,9 @@ from typing import Callable, Iterable
 import numpy as np
 
 from wbc.controller import Controller
-from wbc.hybrid import HybridTask, build_qp
+from wbc.hybrid import HybridTask
+from wbc.laws import CONTROLLER_NAMES
+from wbc.laws import make_controller as make_law
 from wbc.log import RunLog
 
 
@@ -37,11 +39,7 @@ def scenario_parser(description: str, duration: float) -> argparse.ArgumentParse
 
 def all_controller_names() -> list[str]:
     """``qp`` followed by the closed-form laws, in the order the comparison tables use."""
-    try:
-        from wbc.laws import LAW_NAMES
-    except ImportError:  # the laws package is optional for the core
-        LAW_NAMES = ()
-    return ["qp", *LAW_NAMES]
+    return list(CONTROLLER_NAMES)
 
 
 def selected_controllers(arg: str) -> list[str]:
@@ -55,12 +53,8 @@ def selected_controllers(arg: str) -> list[str]:
 
 
 def make_controller(name: str, task: HybridTask, dt: float = 1e-3, solver: str = "proxsuite") -> Controller:
-    """Build controller ``name`` for ``task`` (the QP, or a closed-form law of ``wbc.laws``)."""
-    if name == "qp":
-        return build_qp(task, solver=solver, dt=dt)
-    from wbc.laws import make_controller as make_law
-
-    return make_law(name, task, dt=dt)
+    """Build controller ``name`` for ``task`` (``wbc.laws.make_controller``; ``solver`` is the QP's back end)."""
+    return make_law(name, task, dt=dt, **({"solver": solver} if name == "qp" else {}))
 
 
 class RunWatcher:
