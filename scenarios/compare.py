@@ -16,7 +16,7 @@ import argparse
 import time
 from pathlib import Path
 
-from wbc.experiment import format_table, progress, selected_controllers, write_json
+from wbc.experiment import print_results, progress, run_each, selected_controllers, write_json
 from wbc.scenario import COLUMNS, COUPLING_COLUMNS, Variant, plot_scenario
 
 from scenario_lookup import load_scenario
@@ -35,29 +35,22 @@ def main(argv=None) -> dict:
     start = time.perf_counter()
     for scenario_name in args.scenarios.split(","):
         scenario = load_scenario(scenario_name)
-        rows, logs = {}, {}
-        for i, name in enumerate(names, 1):
-            progress(f"[{scenario_name} {i}/{len(names)}] {name}: nominal, force changed, motion changed, "
-                     f"motion only ({time.perf_counter() - start:.0f} s so far)")
-            try:
-                metrics, log = scenario.simulate(name, Variant(), args.duration)
-            except ValueError as exc:
-                progress(f"    {name} cannot run here: {exc}")
-                rows[name] = {"refused": str(exc)}
-                continue
+        progress(f"{scenario_name}: nominal, force changed, motion changed and motion-only runs per controller "
+                 f"({time.perf_counter() - start:.0f} s so far)")
+
+        def run_one(name, scenario=scenario):
+            metrics, log = scenario.simulate(name, Variant(), args.duration)
             metrics.update(scenario.coupling(name, args.duration, nominal=log))
             motion_only, _ = scenario.simulate(name, Variant(motion_only=True), args.duration)
             metrics["motion_only_effort_Nm2s"] = motion_only["effort_Nm2s"]
             metrics["motion_only_force_N"] = motion_only["force_rms_N"]
-            rows[name], logs[name] = metrics, log
+            return metrics, log
+
+        rows, logs = run_each(names, run_one)
         report[scenario_name] = rows
         columns = COLUMNS[:-1] + COUPLING_COLUMNS + ("motion_only_effort_Nm2s",)
-        print(format_table(f"\n{scenario_name}: {args.duration:g} s per run, metrics after {scenario.settle} s "
-                           f"(MuJoCo's forces and positions)", {k: v for k, v in rows.items() if "refused" not in v},
-                           columns))
-        for name, r in rows.items():
-            if "refused" in r:
-                print(f"{name}: refused: {r['refused']}")
+        print_results(f"\n{scenario_name}: {args.duration:g} s per run, metrics after {scenario.settle} s "
+                      f"(MuJoCo's forces and positions)", rows, columns)
         if logs:
             plot_scenario(scenario, logs, str(out / f"{scenario_name}.png"))
     write_json(str(out / "compare.json"), report)

@@ -128,15 +128,20 @@ def format_table(title: str, rows: dict[str, dict[str, float]], columns: Iterabl
     return "\n".join(lines)
 
 
-def report_results(args, title: str, results: dict, logs: dict, columns, describe=None) -> None:
-    """Print the table (and refusals), write --json and --log as the standard flags ask.  ``describe``
-    (name, result) -> str adds a line per controller."""
+def print_results(title: str, results: dict, columns, describe=None) -> None:
+    """Print the table of the controllers that ran, then one line per refusal; ``describe``
+    (name, result) -> str adds a line per controller that ran."""
     print(format_table(title, {k: v for k, v in results.items() if "refused" not in v}, columns))
     for name, r in results.items():
         if "refused" in r:
             print(f"{name}: refused: {r['refused']}")
         elif describe is not None:
             print(f"{name}: {describe(name, r)}")
+
+
+def report_results(args, title: str, results: dict, logs: dict, columns, describe=None) -> None:
+    """``print_results``, then write --json and --log as the standard flags ask."""
+    print_results(title, results, columns, describe)
     if args.json:
         write_json(args.json, results)
     if args.log:
