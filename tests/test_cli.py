@@ -35,7 +35,7 @@ from wbc.view.chromium import chromium
 REPO = Path(__file__).resolve().parents[1]
 SCRIPTS = {name: f"scenarios/{name}.py" for name in (
     "wall", "incline", "wipe", "multicontact", "make_break", "kinematic_stability", "compare", "robustness",
-    "report", "screenshots", "singularity", "aghili_condition")} | {"solvers": "benchmarks/solvers.py"}
+    "report", "screenshots", "singularity", "aghili_condition", "faults")} | {"solvers": "benchmarks/solvers.py"}
 HAVE_CHROMIUM = chromium() is not None
 STANDARD = ("--controller", "--duration", "--json", "--log", "--plot", "--view", "--view-host", "--record")
 #: the flags each script must offer (its --help must show each with a description and a default)
@@ -57,11 +57,13 @@ FLAGS = {
     "report": ("--results",),
     "screenshots": ("--controller", "--only", "--out", "--refresh-images"),
     "solvers": ("--ticks", "--solvers", "--json"),
+    "faults": ("--controller", "--duration", "--json", "--log", "--plot", "--solver", "--list", "--fault", "--scenario"),
 }
 #: the standard flags a script leaves out on purpose (the README says so script by script)
 LEFT_OUT = {"kinematic_stability": ("--controller",), "robustness": ("--plot", "--view", "--view-host", "--record"),
             "aghili_condition": ("--log", "--view", "--view-host", "--record"),
-            "report": STANDARD, "screenshots": STANDARD[1:], "solvers": tuple(f for f in STANDARD if f != "--json")}
+            "report": STANDARD, "screenshots": STANDARD[1:], "solvers": tuple(f for f in STANDARD if f != "--json"),
+            "faults": ("--view", "--view-host", "--record")}
 
 
 @dataclass
@@ -165,6 +167,10 @@ BAD_IN_PROCESS = {
                                             ("--controller", "'qp,khatib'", "one controller")),
     "screenshots_partial_refresh": Case("screenshots", ("--refresh-images", "--only", "wall"),
                                         ("--refresh-images", "--only", "docs/img")),
+    "faults_unknown_fault": Case("faults", ("--fault", "push,nosuch", "--json", "{tmp}/f.json"),
+                                 ("--fault", "'nosuch'", "surface_vanish", "'all'")),
+    "faults_too_short": Case("faults", ("--scenario", "wall", "--duration", "1", "--json", "{tmp}/f.json"),
+                             ("--duration", "need at least 1.7 s")),
 }
 
 #: one short good run per script: (case, files it must write, JSON files among them)
@@ -189,6 +195,7 @@ GOOD = {
     "aghili_condition": Case("aghili_condition", ("--angles", "0", "--walls", "1.8", "--heights", "0.3", "--duration",
                                                   "0.6", "--json", "{tmp}/ac.json", "--plot", "{tmp}/ac.png")),
     "solvers": Case("solvers", ("--ticks", "3", "--solvers", "daqp", "--json", "{tmp}/solvers.json")),
+    "faults": Case("faults", ("--scenario", "wall", "--fault", "sensor_dropout", "--duration", "1.4", "--json", "{tmp}/f.json")),
 }
 WRITES = {
     "wall": ("a/wall.json", "b/c/run_qp.npz", "b/c/run_khatib.npz", "wall.png", "d/replay_qp.html", "d/replay_khatib.html"),
@@ -199,6 +206,7 @@ WRITES = {
     "compare": ("out/compare.json", "out/wall.png"), "robustness": ("robustness.json",), "report": (),
     "screenshots": ("img/wall.png",), "solvers": ("solvers.json",),
     "singularity": ("sing.json", "sing.png", "l/run.npz"), "aghili_condition": ("ac.json", "ac.png"),
+    "faults": ("f.json",),
 }
 
 

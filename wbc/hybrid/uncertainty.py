@@ -8,13 +8,16 @@ differ from the simulated robot.
   surface and give the controller a robot record with the believed one (see ``believed_robot``);
   ``tilted_surface`` turns a surface about a point, ``set_surface_solref`` makes a surface of the simulated
   model softer or stiffer (MuJoCo's ``solref``);
-- ``ForceSensorErrors``: a controller wrapper whose force sensor is noisy and biased.
+- ``ForceSensorErrors``: a controller wrapper whose force sensor is noisy and biased;
+- ``ForceSensorFaults`` / ``SensorFault``: a force sensor that fails on a schedule (drops out, sticks, reads
+  zero, saturates, turns noisy or biased), the sensor half of the fault injection of ``wbc.simulation.faults``.
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -159,3 +162,109 @@ class ForceSensorErrors(Controller):
     def reset(self) -> None:
         self.inner.reset()
         self._rng = np.random.default_rng(self.seed)
+
+
+#: the kinds of ``SensorFault``
+SENSOR_FAULT_KINDS = ("dropout", "stuck", "zero", "saturation", "noise", "bias")
+
+
+@dataclass(frozen=True)
+class SensorFault:
+    """A force-sensor fault over [start, end) s of simulated time, on the readings of ``contacts`` (contact names;
+    empty: every measured contact).  ``kind``:
+
+      dropout     no reading: every component NaN (what a driver hands on for a sample it lost);
+      stuck       the reading frozen at its value at the fault's first tick;
+      zero        the reading stuck at zero (a dead transducer);
+      saturation  each component clipped to ±``value`` N (the sensor's range);
+      noise       white Gaussian noise of standard deviation ``value`` N on each component, each tick;
+      bias        a constant offset ``bias`` (WORLD, N).
+    """
+
+    kind: str
+    start: float
+    end: float
+    value: float = 0.0
+    bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    contacts: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.kind not in SENSOR_FAULT_KINDS:
+            raise ValueError(f"unknown sensor fault {self.kind!r}; choose from {', '.join(SENSOR_FAULT_KINDS)}")
+        if not (np.isfinite(self.start) and self.start >= 0 and self.end > self.start):
+            raise ValueError(f"a sensor fault needs 0 <= start < end (s; end may be inf), got {self.start}, {self.end}")
+        if self.kind in ("saturation", "noise") and not (np.isfinite(self.value) and self.value > 0):
+            raise ValueError(f"a {self.kind} fault needs a value > 0 (N), got {self.value}")
+        bias = tuple(float(b) for b in self.bias)
+        if len(bias) != 3 or not all(np.isfinite(bias)):
+            raise ValueError(f"sensor bias must be 3 finite values (N, WORLD), got {self.bias}")
+        object.__setattr__(self, "bias", bias)
+        object.__setattr__(self, "contacts", tuple(self.contacts))
+
+    def active(self, t: float) -> bool:
+        return self.start <= t < self.end
+
+    def applies_to(self, contact: str) -> bool:
+        return not self.contacts or contact in self.contacts
+
+
+class ForceSensorFaults(ForceSensorErrors):
+    """``controller`` behind a force sensor that fails on a schedule (``SensorFault``): each tick, the readings
+    of the faults active at the tick's time t go through, in the order of the signal chain, the transducer's
+    noise and bias (``ForceSensorErrors.corrupt``, the noise from ``np.random.default_rng(seed)``), the range
+    (saturation), then the output stage (stuck, zero, dropout).  Outside every window the readings pass
+    unchanged.  Without measurements (no force sensor in the loop) it changes nothing.  ``reset`` restarts the
+    noise sequence and forgets the stuck values."""
+
+    def __init__(self, controller: Controller, faults, seed: int = 0):
+        super().__init__(controller, seed=seed)
+        self.faults = tuple(faults)
+        if not all(isinstance(f, SensorFault) for f in self.faults):
+            raise ValueError(f"faults must be SensorFault objects, got {self.faults}")
+        self._held: dict[tuple[int, str], np.ndarray] = {}
+
+    def read(self, measured_forces, t: float):
+        """The readings the wrapped controller sees at time t (s) (None stays None)."""
+        if not measured_forces:
+            return measured_forces
+        active = [(i, f) for i, f in enumerate(self.faults) if f.active(t)]
+        for key in [k for k in self._held if not self.faults[k[0]].active(t)]:
+            del self._held[key]
+        if not active:
+            return measured_forces
+        out = {}
+        for name, value in measured_forces.items():
+            try:
+                value = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):  # malformed: handed on as it is (the controller reports it)
+                out[name] = value
+                continue
+            noise = [f.value for _, f in active if f.kind == "noise" and f.applies_to(name)]
+            bias = [f.bias for _, f in active if f.kind == "bias" and f.applies_to(name)]
+            self.noise_std = float(np.sqrt(np.sum(np.square(noise)))) if noise else 0.0
+            self.bias = np.sum(bias, axis=0) if bias else np.zeros(3)
+            f_read = self.corrupt({name: value})[name] if (noise or bias) else value
+            for i, f in sorted(active, key=lambda item: ("saturation", "stuck", "zero", "dropout",
+                                                          "noise", "bias").index(item[1].kind)):
+                if not f.applies_to(name):
+                    continue
+                if f.kind == "saturation":
+                    f_read = np.clip(f_read, -f.value, f.value)
+                elif f.kind == "stuck":
+                    f_read = self._held.setdefault((i, name), np.array(f_read, dtype=float, copy=True)).copy()
+                elif f.kind == "zero":
+                    f_read = np.zeros_like(f_read)
+                elif f.kind == "dropout":
+                    f_read = np.full_like(f_read, np.nan)
+            out[name] = f_read
+        return out
+
+    def compute(self, q, v, t: float = 0.0, measured_forces=None) -> ControlResult:
+        return self.inner.compute(q, v, t, self.read(measured_forces, t))
+
+    def _compute(self, q, v, t, measured) -> ControlResult:  # not reached: ``compute`` hands on whole ticks
+        return self.inner.compute(q, v, t, self.read(measured, t))
+
+    def reset(self) -> None:
+        super().reset()
+        self._held.clear()

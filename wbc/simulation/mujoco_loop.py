@@ -23,14 +23,24 @@ and v (base linear velocity in the base frame), converted to and from MuJoCo's q
 :mod:`robots.floating_base`.  For a fixed base both conventions are the same and nothing is converted.
 
 Pushes.  ``Push(start, duration, force)`` is an external force (WORLD, N) on a body (default the floating
-base, else the tool's body) held constant over [start, start + duration) of simulated time, through
-MuJoCo's ``xfrc_applied`` at the body's centre of mass: an impulse of force x duration (N s).
+base, else — a fixed-base arm — the body that carries the tool site) held constant over [start, start +
+duration) of simulated time, through MuJoCo's ``xfrc_applied`` at the body's centre of mass: an impulse of
+force x duration (N s).
+
+Faults.  ``run(..., faults=FaultSchedule(...))`` (``wbc.simulation.faults``) injects faults into the run as
+real changes to the simulated world: it runs on a copy of the robot's MuJoCo model, adds the schedule's
+pushes to ``pushes``, and before each tick's reading sets every fault's effect for that tick's time (a
+surface moved or removed, the actuators derated, a controller-side bound or solver cap changed).  Sensor
+faults corrupt the readings on the controller's side instead (``wbc.hybrid.uncertainty.ForceSensorFaults``).
+``on_tick`` is for observers (a viewer, a recorder): it runs after the step and must change nothing.
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass
-from typing import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -40,6 +50,8 @@ from robots.robot import Robot
 from wbc.controller import Controller
 from wbc.simulation.log import RunLog
 
+if TYPE_CHECKING:  # the type only: wbc.simulation.faults imports this module
+    from wbc.simulation.faults import FaultSchedule
 
 SLIP_VELOCITY = 0.01  # m/s, regularisation of the friction force's direction
 
@@ -206,7 +218,8 @@ class MujocoSimulation:
 def run(controller: Controller, robot: Robot, duration: float, q0, v0=None, control_dt: float = 1e-3,
         contacts: Mapping[str, str] | None = None, references: Mapping[str, Callable[[float], np.ndarray]] | None = None,
         force_feedback: bool = True, on_tick: Callable[[int, MujocoSimulation, RunLog], None] | None = None,
-        simulation: MujocoSimulation | None = None, pushes: Sequence[Push] = ()) -> RunLog:
+        simulation: MujocoSimulation | None = None, pushes: Sequence[Push] = (),
+        faults: "FaultSchedule | None" = None) -> RunLog:
     """Close the loop for ``duration`` seconds and return the log.
 
     Args:
@@ -218,13 +231,23 @@ def run(controller: Controller, robot: Robot, duration: float, q0, v0=None, cont
             (default: the robot's first contact geom for every contact of the controller).
         references: signals to log each tick (name -> callable of t).
         force_feedback: hand the measured forces to the controller (False: no force sensor).
-        on_tick: called after each tick with (tick index, simulation, log), e.g. by a viewer.
-        simulation: an existing ``MujocoSimulation`` to continue (q0/v0 and pushes are then ignored).
+        on_tick: called after each tick with (tick index, simulation, log), e.g. by a viewer; an observer, it
+            must not change the simulation (faults go through ``faults``).
+        simulation: an existing ``MujocoSimulation`` to continue (q0/v0, pushes and the faults' pushes are
+            then ignored, and the faults change that simulation's own model).
         pushes: external pushes (``Push``) applied during the run.
+        faults: a ``wbc.simulation.faults.FaultSchedule``: bound to the simulation before the first tick and
+            applied before each tick's reading (see the module docstring); the run uses a copy of
+            ``robot.mj_model``, so the faults do not outlive it.
 
     The log's q and v are in the controller's (pinocchio's) coordinates.
     """
+    if faults is not None and simulation is None:
+        robot = dataclasses.replace(robot, mj_model=copy.deepcopy(robot.mj_model))
+        pushes = tuple(pushes) + tuple(faults.pushes)
     sim = simulation or MujocoSimulation(robot, q0, v0, pushes)
+    if faults is not None:
+        faults.bind(sim)
     if contacts is None:
         names = [c.name for c in getattr(controller, "contacts", [])]
         contacts = {n: robot.contact_geoms[0] for n in names}
@@ -236,6 +259,8 @@ def run(controller: Controller, robot: Robot, duration: float, q0, v0=None, cont
     for name, fn in refs.items():
         log.references[name] = np.zeros((n_ticks, np.atleast_1d(fn(0.0)).size))
     for k in range(n_ticks):
+        if faults is not None:
+            faults.apply(sim)
         t = sim.time
         q, v = sim.q, sim.v
         measured = {name: sim.contact_force(geom) for name, geom in contacts.items()}
