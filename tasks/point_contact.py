@@ -105,20 +105,27 @@ class PointContact(Contact):
         the WORLD axes (e.g. (0, 2) for x-z) of a planar robot, otherwise 3-D; with ``sliding`` a sliding
         contact with kinetic friction mu (see the module docstring)."""
         mu = surface.mu if mu is None else mu
-        R = surface.rotation
-        n = R[:, 2]
+        basis = cls.surface_basis(surface.rotation, mu, plane, sliding)
         if sliding:
-            return cls(name, frame, n.reshape(3, 1), surface=surface, offset=offset, sliding_mu=mu, **kwargs)
-        if mu == 0:
-            basis = n.reshape(3, 1)
-        elif plane is not None:
+            return cls(name, frame, basis, surface=surface, offset=offset, sliding_mu=mu, **kwargs)
+        return cls(name, frame, basis, mu=mu, surface=surface, offset=offset, **kwargs)
+
+    @staticmethod
+    def surface_basis(rotation: np.ndarray, mu: float, plane: tuple[int, int] | None = None,
+                      sliding: bool = False) -> np.ndarray:
+        """The force basis ``on_surface`` gives a contact on a surface whose rotation (WORLD) has the columns
+        (t1, t2, n): [n] for a sliding or frictionless contact, [t, n] for a planar robot (t = the tangent in its
+        motion plane, ``plane`` its WORLD axes), else (t1, t2, n)."""
+        R = np.asarray(rotation, dtype=float)
+        n = R[:, 2]
+        if sliding or mu == 0:
+            return n.reshape(3, 1).copy()
+        if plane is not None:
             out = np.zeros(3)
             out[3 - sum(plane)] = 1.0
             t = np.cross(out, n)
-            basis = np.column_stack([t / np.linalg.norm(t), n])
-        else:
-            basis = R
-        return cls(name, frame, basis, mu=mu, surface=surface, offset=offset, **kwargs)
+            return np.column_stack([t / np.linalg.norm(t), n])
+        return R.copy()
 
     @property
     def normal(self) -> np.ndarray:

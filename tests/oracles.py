@@ -10,12 +10,14 @@ import scipy.linalg as sla
 from wbc.hybrid.laws.projector import ContactProjection
 
 
-def kkt(M, h, tau, Jc, b_c):
-    """The constrained dynamics: [[M, −J_cᵀ], [J_c, 0]] [q̈; λ] = [τ − h; b_c].  Returns (q̈, λ)."""
+def kkt(M, h, tau, Jc, b_c, Jf=None):
+    """The constrained dynamics: [[M, −J_fᵀ], [J_c, 0]] [q̈; λ] = [τ − h; b_c], J_f = J_c unless given (a sliding
+    contact's force Jacobian (n − μŝ)ᵀJ_lin).  Returns (q̈, λ)."""
     n = M.shape[0]
     Jc = np.atleast_2d(np.asarray(Jc, float)).reshape(-1, n)
+    Jf = Jc if Jf is None else np.atleast_2d(np.asarray(Jf, float)).reshape(-1, n)
     m = Jc.shape[0]
-    K = np.block([[M, -Jc.T], [Jc, np.zeros((m, m))]])
+    K = np.block([[M, -Jf.T], [Jc, np.zeros((m, m))]])
     x = np.linalg.solve(K, np.concatenate([np.asarray(tau, float) - h, np.asarray(b_c, float).reshape(m)]))
     return x[:n], x[n:]
 

@@ -46,11 +46,17 @@ def main(scenario: ContactScenario, argv=None, *, doc: str | None = None,
         return result, log
 
     results, logs = run_each(names, one)
+    if args.law_friction:  # the laws' rows carry their friction-model names (khatib_friction, ...)
+        label = {n: n if n == "qp" else f"{n}_friction" for n in names}
+        results = {label[n]: r for n, r in results.items()}
+        logs = {label[n]: lg for n, lg in logs.items()}
+        short = {label[n] for n in short}
     columns = COLUMNS + (COUPLING_COLUMNS if args.coupling else ())
     extra_columns = {k for r in results.values() for k in r if k.endswith(("_force_rms_N", "_contact_loss"))}
     columns = columns + tuple(sorted(extra_columns - set(columns)))
     title = (f"{scenario.name}: {args.duration:g} s, profile {args.profile}, uncertainty {args.uncertainty}, "
-             f"force {'feedback' if args.force_feedback else 'feed-forward'} (metrics after {scenario.settle} s)")
+             f"force {'feedback' if args.force_feedback else 'feed-forward'}"
+             f"{', laws with the friction model' if args.law_friction else ''} (metrics after {scenario.settle} s)")
     report_results(args, title, results, logs, columns,
                    why=lambda path: settle_reason(args.duration, scenario.settle) if path[0] in short else None)
     if args.plot and logs:

@@ -426,6 +426,9 @@ def add_variant_flags(parser: argparse.ArgumentParser) -> None:
                              "farther than believed (default: %(default)s)")
     parser.add_argument("--force-feedback", action="store_true",
                         help="close PI force loops on MuJoCo's measured contact force (default: off, feed-forward)")
+    parser.add_argument("--law-friction", action="store_true",
+                        help="the closed-form laws model the surface's kinetic friction as the QP does (their names "
+                             "get _friction; the QP is unchanged) (default: off, frictionless laws)")
     parser.add_argument("--coupling", action="store_true",
                         help="also run the paired decoupling tests (force changed only: +5 N; motion changed "
                              "only: 1.5 x faster) and report how far the motion and the force move (default: off)")
@@ -434,4 +437,4 @@ def add_variant_flags(parser: argparse.ArgumentParser) -> None:
 def variant_from(args: argparse.Namespace) -> Variant:
     """The ``Variant`` the variant flags ask for."""
     return Variant(motion_only=args.profile == "motion_only", uncertainty=args.uncertainty,
-                   force_feedback=args.force_feedback)
+                   force_feedback=args.force_feedback, law_friction=getattr(args, "law_friction", False))

@@ -3,7 +3,9 @@
 One ``QPController`` over x = [q̈; τ; λ] with the task's tool contact (sliding with kinetic friction on a
 surface with friction, see ``HybridTask.sliding``) and its extra contacts as contacts, one force task per
 contact, the tool motion on the surface's tangent axes (all six axes in free space; the in-plane ones for
-a planar robot), the posture, a torque regularisation, torque limits and joint-limit braking.
+a planar robot), the posture, a torque regularisation, torque limits and joint-limit braking.  With a
+surface estimate (``HybridTask.surface_estimate``) the contact's basis and the motion task's tangent axes
+follow the estimate each tick (``wbc.hybrid.surface_estimate``).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ def build_qp(task: HybridTask, solver: str = "proxsuite", dt: float = 1e-3, forc
     if task.surface is not None:
         contact = task.tool_contact()
         contacts.append(contact)
-        axes = task.surface.rotation  # columns t1, t2, n
+        axes = task.surface_rotation  # columns t1, t2, n (the surface estimate's, if the task has one)
         lin_mask = (1, 1, 0)
         pieces.append(task.force_task(contact, weight=force_weight))
     else:
@@ -41,7 +43,8 @@ def build_qp(task: HybridTask, solver: str = "proxsuite", dt: float = 1e-3, forc
         ang_mask = tuple(1 if abs(axes[1, i]) > 0.5 else 0 for i in range(3))
     else:
         ang_mask = (1, 1, 1)
-    pieces.append(task.motion_task(axes=axes, mask=lin_mask + ang_mask, weight=motion_weight))
+    pieces.append(task.motion_task(axes=axes, mask=lin_mask + ang_mask, weight=motion_weight,
+                                   follow_surface=task.surface is not None))
     pieces.append(task.posture_task(weight=posture_weight))
     pieces.append(TorqueRegularization(torque_weight))
     constraints = [TorqueLimits(robot.torque_limits)]

@@ -28,6 +28,8 @@ from robots.robot import Robot
 from robots.scene import Surface
 from wbc.controller import Controller
 from wbc.hybrid.controllers import make_controller
+from wbc.hybrid.measurement_delay import MeasurementDelay, delay_ticks
+from wbc.hybrid.surface_estimate import SurfaceEstimate, SurfaceEstimation
 from wbc.hybrid.task import TOOL_CONTACT, HybridTask
 from wbc.hybrid.uncertainty import (ForceSensorErrors, add_payload, alternating_factors, believed_robot,
                                     scale_link_masses, set_surface_solref, tilted_surface)
@@ -42,6 +44,7 @@ PAYLOAD_KG = 0.5  # unknown point mass at the tool
 SURFACE_ERROR_M = 0.005  # the real surface is 5 mm farther than the controller believes
 FORCE_KP, FORCE_KI = 0.5, 20.0  # PI on the measured force when the force sensor is used
 RAMP = 0.3  # s: motions start at rest and reach their rate, forces build up from 0, over this time (in the settle)
+CONTROL_DT = 1e-3  # s: the control period of a run unless its variant sets ``control_dt_s``
 #: the ``HybridTask`` gains a ``Variant`` may set (``Variant.gains``)
 GAIN_NAMES = ("kp", "kd", "kp_rot", "kd_rot", "force_kp", "force_ki", "posture_kp", "contact_kd")
 
@@ -79,6 +82,10 @@ class Variant:
     #: ``surface_tilt_azimuth_rad`` from the surface's first tangent t1 (towards t2)
     surface_tilt_rad: float = 0.0
     surface_tilt_azimuth_rad: float = 0.0
+    #: turn the real surface about the tool's start centre instead (moved with the offset): the tool then
+    #: touches the real surface at the start whatever the tilt (about the contact point a tilt a cuts the tool
+    #: sphere by r (1 − cos a): 1.2 mm, an impact, for the planar 3R's 2 cm sphere at 20°)
+    surface_tilt_about_tool: bool = False
     surface_mu: float | None = None  # the real surface's friction coefficient (the controller believes the scenario's)
     #: MuJoCo's solref (time constant s, damping ratio) of the real surface: its stiffness, simulated model only
     surface_solref: tuple[float, float] | None = None
@@ -88,6 +95,20 @@ class Variant:
     force_noise_N: float = 0.0  # white Gaussian noise (std, N) on each component of each measured force, each tick
     force_bias_N: tuple[float, float, float] = (0.0, 0.0, 0.0)  # constant bias of the measured forces (WORLD, N)
     noise_seed: int = 0  # seeds the force-sensor noise (``ForceSensorErrors``)
+    #: the control period (s): MuJoCo runs the controller (given it as its dt) every control_dt_s (None: CONTROL_DT)
+    control_dt_s: float | None = None
+    #: the force sensor's readings reach the controller this late (s): k = ceil(δ / T) ticks (``MeasurementDelay``)
+    force_delay_s: float = 0.0
+    #: the controllers estimate the surface normal online from the measured force and motion and use it
+    #: (``wbc.hybrid.surface_estimate``); the loop then hands them the force sensor's readings
+    normal_estimate: bool = False
+    #: the closed-form laws model kinetic friction as the QP does (``friction=True``: ``<law>_friction``)
+    law_friction: bool = False
+
+    @property
+    def control_period(self) -> float:
+        """The run's control period (s)."""
+        return CONTROL_DT if self.control_dt_s is None else float(self.control_dt_s)
 
     def __post_init__(self) -> None:
         def floats(value):
@@ -128,6 +149,10 @@ class Variant:
                 raise ValueError(f"variant {name} must be finite, got {value}")
         if self.surface_mu is not None and not (np.isfinite(self.surface_mu) and self.surface_mu >= 0):
             raise ValueError(f"variant surface_mu must be finite and >= 0, got {self.surface_mu}")
+        if self.control_dt_s is not None and not (np.isfinite(self.control_dt_s) and self.control_dt_s > 0):
+            raise ValueError(f"variant control_dt_s must be finite and > 0 (s), got {self.control_dt_s}")
+        if not (np.isfinite(self.force_delay_s) and self.force_delay_s >= 0):
+            raise ValueError(f"variant force_delay_s must be finite and >= 0 (s), got {self.force_delay_s}")
         if self.surface_solref is not None and len(self.surface_solref) != 2:
             raise ValueError(f"variant surface_solref must be (time constant, damping ratio), "
                              f"got {self.surface_solref}")
@@ -177,8 +202,8 @@ class ContactScenario:
         true_surface = self.surface(true_offset)
         if variant.surface_tilt_rad:
             axis = _tilt_axis(nominal, true_surface, variant)
-            true_surface = tilted_surface(true_surface, variant.surface_tilt_rad, axis,
-                                          pivot=np.asarray(self.contact_point) - true_offset * n)
+            pivot = motion(0.0)[0] if variant.surface_tilt_about_tool else np.asarray(self.contact_point)
+            true_surface = tilted_surface(true_surface, variant.surface_tilt_rad, axis, pivot=pivot - true_offset * n)
         if variant.surface_mu is not None:
             true_surface = dataclasses.replace(true_surface, mu=float(variant.surface_mu))
         if others or true_offset or variant.surface_tilt_rad or variant.surface_mu is not None:
@@ -222,8 +247,9 @@ class ContactScenario:
         if variant.force_feedback:
             gains.update(force_kp=FORCE_KP, force_ki=FORCE_KI)
         gains.update(variant.gains)
+        estimate = SurfaceEstimate(believed_surface, belief.plane) if variant.normal_estimate else None
         task = HybridTask(robot=belief, surface=believed_surface, motion=motion, orientation=self.orientation,
-                          normal_force=force, posture=q0, extra_contacts=extras, **gains)
+                          normal_force=force, posture=q0, extra_contacts=extras, surface_estimate=estimate, **gains)
         return sim_robot, task, q0
 
     # -- running ---------------------------------------------------------------------------------------
@@ -233,15 +259,25 @@ class ContactScenario:
         seconds (default: the scenario's) and return (metrics, log).  ``watch(robot, controller, q0)``, if
         given, returns an observer of the run (``on_tick`` each tick, ``finish(log)`` at the end), e.g. the
         meshcat view of ``scenarios.cli``; it cannot change the run's numbers.  A variant with force-sensor
-        errors runs the controller behind ``ForceSensorErrors`` (they matter with ``force_feedback`` only)."""
+        errors runs the controller behind ``ForceSensorErrors`` (they matter with ``force_feedback`` or
+        ``normal_estimate`` only).  The controller runs every ``variant.control_period`` s; with ``normal_estimate``
+        behind ``SurfaceEstimation``, then with a ``force_delay_s`` behind ``MeasurementDelay`` (the estimate sees
+        the late readings too), then behind the sensor errors."""
         duration = self.duration if duration is None else duration
         sim_robot, task, q0 = self.build(variant, duration)
-        ctrl = make_controller(controller, task, solver=solver)
+        dt = variant.control_period
+        options = {"friction": True} if variant.law_friction and controller != "qp" else {}
+        ctrl = make_controller(controller, task, dt=dt, solver=solver, **options)
+        if variant.normal_estimate:
+            ctrl = SurfaceEstimation(ctrl, task, dt=dt)
+        if variant.force_delay_s:
+            ctrl = MeasurementDelay(ctrl, delay_ticks(variant.force_delay_s, dt))
         if variant.sensor_errors:
             ctrl = ForceSensorErrors(ctrl, variant.force_noise_N, variant.force_bias_N, variant.noise_seed)
         watcher = None if watch is None else watch(sim_robot, ctrl, q0)
-        log = run(ctrl, sim_robot, duration, q0, contacts=task.contact_geoms,
-                  on_tick=None if watcher is None else watcher.on_tick, force_feedback=variant.force_feedback,
+        log = run(ctrl, sim_robot, duration, q0, control_dt=dt, contacts=task.contact_geoms,
+                  on_tick=None if watcher is None else watcher.on_tick,
+                  force_feedback=variant.force_feedback or variant.normal_estimate,
                   references={"force": task.normal_force, "position": lambda t: task.motion(t)[0]})
         if watcher is not None:
             watcher.finish(log)

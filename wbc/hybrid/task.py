@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from tasks import ContactForceTask, FrameTask, PointContact, PostureTask
+from wbc.hybrid.surface_estimate import SurfaceEstimate, TrackedFrameTask, TrackedPointContact
 from wbc.reference import ForceReference, MotionReference, as_force_reference, as_motion_reference
 
 if TYPE_CHECKING:  # the types only: importing ``robots`` would load MuJoCo, which the study's maths do not need
@@ -70,7 +71,12 @@ class HybridTask:
         extra_contacts: contacts away from the tool (``ExtraContact``); the selection-matrix laws refuse them.
         sliding: on a surface with friction, the tool slides: the QP's contact models kinetic friction
             (a sliding ``PointContact``, force f_n (n − μ ŝ)); otherwise it is a sticking contact with
-            friction-cone rows.  The closed-form laws use the normal row only either way.
+            friction-cone rows.  The closed-form laws use the normal row only either way (their
+            ``friction=True`` option models the kinetic friction as the QP does, with the sliding contact).
+        surface_estimate: a live estimate of the surface's orientation (``wbc.hybrid.surface_estimate``), or
+            None: the controllers built from this task then read the normal, the contact basis and the motion
+            task's tangent axes from it each tick (``contact_normal``, ``surface_rotation``, ``tool_contact``,
+            ``motion_task(follow_surface=True)``); ``normal`` stays the believed surface's.
     """
 
     robot: Robot
@@ -89,6 +95,7 @@ class HybridTask:
     contact_kd: float = 0.0
     sliding: bool = True
     extra_contacts: tuple = ()
+    surface_estimate: SurfaceEstimate | None = None
 
     def __post_init__(self) -> None:
         self.motion = as_motion_reference(self.motion, 3, "hybrid task motion")
@@ -124,6 +131,20 @@ class HybridTask:
         return np.zeros(3) if self.surface is None else np.asarray(self.surface.normal)
 
     @property
+    def contact_normal(self) -> np.ndarray:
+        """The normal the controllers use now (WORLD): the surface estimate's if the task has one, else
+        ``normal``."""
+        return self.normal if self.surface_estimate is None else self.surface_estimate.normal.copy()
+
+    @property
+    def surface_rotation(self) -> np.ndarray:
+        """The surface's axes the controllers use now (columns t1, t2, n, WORLD): the estimate's, else the
+        believed surface's ``rotation``."""
+        if self.surface is None:
+            raise ValueError("a hybrid task in free space has no surface")
+        return self.surface.rotation if self.surface_estimate is None else self.surface_estimate.rotation.copy()
+
+    @property
     def selection(self) -> np.ndarray:
         """S in task coordinates: n nᵀ on the linear rows (force direction), zero elsewhere."""
         return selection_matrix(self.normal, self.task_rows)
@@ -134,10 +155,15 @@ class HybridTask:
         return (np.array([self.kp] * 3 + [self.kp_rot] * 3), np.array([self.kd] * 3 + [self.kd_rot] * 3))
 
     def motion_task(self, axes=None, mask: Sequence[int] = (1, 1, 1, 1, 1, 1), weight: float = 1.0,
-                    name: str = "tool_motion") -> FrameTask:
+                    name: str = "tool_motion", follow_surface: bool = False) -> FrameTask:
         """The tool's ``FrameTask``: motion reference, held orientation, this task's gains, on the axes
-        ``mask`` of the task axes ``axes`` (default WORLD)."""
+        ``mask`` of the task axes ``axes`` (default WORLD).  With ``follow_surface`` and a surface estimate, the
+        task axes are the estimate's (``surface_rotation``) and follow it (``TrackedFrameTask``)."""
         kp, kd = self.gains
+        if follow_surface and self.surface_estimate is not None:
+            return TrackedFrameTask(self.tool_frame, position=self.motion, orientation=self.orientation, mask=mask,
+                                    axes=self.surface_rotation, kp=kp, kd=kd, weight=weight,
+                                    name=name).follow(self.surface_estimate)
         return FrameTask(self.tool_frame, position=self.motion, orientation=self.orientation, mask=mask, axes=axes,
                          kp=kp, kd=kd, weight=weight, name=name)
 
@@ -156,21 +182,29 @@ class HybridTask:
     def tool_contact(self, frictionless: bool = False, **kwargs) -> PointContact:
         """The ``PointContact`` of the tool on the task surface: with friction-cone rows, or sliding with
         kinetic friction when ``sliding`` (on a surface with friction), or normal-only when the surface is
-        frictionless or ``frictionless`` is asked (what the closed-form laws model)."""
+        frictionless or ``frictionless`` is asked (what the closed-form laws model by default).  With a surface
+        estimate, a ``TrackedPointContact`` whose basis follows it."""
         if self.surface is None:
             raise ValueError("a hybrid task in free space has no contact")
         if frictionless:
             kwargs.update(mu=0.0, sliding=False)
         kwargs.setdefault("kd", self.contact_kd)
         kwargs.setdefault("sliding", self.sliding and self.surface.mu > 0)
-        return PointContact.on_surface(TOOL_CONTACT, self.tool_frame, self.surface, plane=self.robot.plane,
-                                       offset=self.robot.tool_radius, **kwargs)
+        if self.surface_estimate is None:
+            return PointContact.on_surface(TOOL_CONTACT, self.tool_frame, self.surface, plane=self.robot.plane,
+                                           offset=self.robot.tool_radius, **kwargs)
+        contact = TrackedPointContact.on_surface(TOOL_CONTACT, self.tool_frame, self.surface_estimate.surface,
+                                                 plane=self.robot.plane, offset=self.robot.tool_radius, **kwargs)
+        mu = self.surface.mu if kwargs.get("mu") is None else kwargs["mu"]
+        return contact.follow(self.surface_estimate, mu, self.robot.plane, kwargs["sliding"])
 
-    def extra_point_contacts(self, frictionless: bool = False) -> list[PointContact]:
-        """The ``PointContact`` of every extra contact, as ``tool_contact`` builds the tool's."""
+    def extra_point_contacts(self, frictionless: bool = False, sliding: bool | None = None) -> list[PointContact]:
+        """The ``PointContact`` of every extra contact, as ``tool_contact`` builds the tool's (``sliding``
+        overrides the task's ``sliding``)."""
         contacts = []
+        slides = self.sliding if sliding is None else sliding
         for c in self.extra_contacts:
-            sliding = self.sliding and c.surface.mu > 0 and not frictionless
+            sliding = slides and c.surface.mu > 0 and not frictionless
             contacts.append(PointContact.on_surface(c.name, c.frame, c.surface, plane=self.robot.plane,
                                                     mu=0.0 if frictionless else None, offset=c.radius,
                                                     kd=self.contact_kd, sliding=sliding))

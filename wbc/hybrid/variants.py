@@ -33,7 +33,18 @@ Distributions (what the controller believes is the scenario's nominal robot and 
   force_gains  grid: PI force loop kp in (0.25, 0.35, 0.5, 0.7, 1, 1.4, 2, 4), ki = 40 kp /s (the scenarios'
                feedback, kp = 0.5 and ki = 20 /s, is one point)
   stiffness_grid  grid: solref time constant in (1, 2, 5, 10, 20) ms
+  sampling_grid   grid: control period in (1, 2, 5, 10) ms (1 kHz to 100 Hz; the controllers get it as their dt)
+  delay_grid      grid: force-measurement delay in (0, 1, 2, 5, 10) ms, k = ceil(delay / period) ticks, with the
+                  PI loop on the measured force (the scenario's gains)
+  tilt_grid       grid: the real surface tilted by (0, 5, 10, 15, 20) deg about the tool's start centre (3-D robots:
+                  about the surface's first tangent), the believed one untilted
+  estimate        the controllers estimate the surface normal online from the measured force and motion
+  law_friction    the closed-form laws model kinetic friction as the QP does (``<law>_friction``)
   none         the nominal run (no parameter)
+
+The grids of claim 4 (scenarios/sampling.py) and 5 (scenarios/unknown_surface.py) run in a campaign as, e.g.,
+``--variant sampling_grid+delay_grid``, ``--variant sampling_grid+stiffness_grid+feedback``, ``--variant
+tilt_grid+feedback`` and ``--variant tilt_grid+estimate+feedback``.
 """
 
 from __future__ import annotations
@@ -220,6 +231,26 @@ FAMILIES: dict[str, Family] = {f.name: f for f in (
                       "solref time constant of the surface (damping ratio 1); scenes: 0.002 s"),),
            fields=lambda p, c: {"surface_solref": _solref(p["surface_timeconst_s"])}, sets=("surface_solref",),
            sizes=lambda p, c: {"surface time constant (ms)": 1e3 * p["surface_timeconst_s"]}),
+    Family("sampling_grid", "grid: the control period (1 kHz to 100 Hz); the controllers get it as their dt",
+           (Parameter("control_dt_s", Grid((0.001, 0.002, 0.005, 0.01)), "s", "control period"),),
+           fields=lambda p, c: {"control_dt_s": p["control_dt_s"]}, sets=("control_dt_s",),
+           sizes=lambda p, c: {"control period (ms)": 1e3 * p["control_dt_s"]}),
+    Family("delay_grid", "grid: the force sensor's readings reach the controller late; PI loop on the measured force",
+           (Parameter("force_delay_s", Grid((0.0, 0.001, 0.002, 0.005, 0.01)), "s",
+                      "force-measurement delay (k = ceil(delay / period) ticks)"),),
+           fields=lambda p, c: {"force_feedback": True, "force_delay_s": p["force_delay_s"]},
+           sets=("force_feedback", "force_delay_s"),
+           sizes=lambda p, c: {"force delay (ms)": 1e3 * p["force_delay_s"]}),
+    Family("tilt_grid", "grid: the real surface is tilted about the tool's start centre (the believed one is not)",
+           (Parameter("surface_tilt_deg", Grid((0.0, 5.0, 10.0, 15.0, 20.0)), "deg", "tilt of the real surface"),),
+           fields=lambda p, c: {"surface_tilt_rad": math.radians(p["surface_tilt_deg"]),
+                                "surface_tilt_about_tool": True},
+           sets=("surface_tilt_rad", "surface_tilt_about_tool"),
+           sizes=lambda p, c: {"surface tilt (deg)": p["surface_tilt_deg"]}),
+    Family("estimate", "the controllers estimate the surface normal online (force and motion of the contact point)", (),
+           fields=lambda p, c: {"normal_estimate": True}, sets=("normal_estimate",)),
+    Family("law_friction", "the closed-form laws model kinetic friction as the QP does (<law>_friction)", (),
+           fields=lambda p, c: {"law_friction": True}, sets=("law_friction",)),
     Family("feedback", "a PI loop on the measured contact force (the scenario's force gains), an exact sensor", (),
            fields=lambda p, c: {"force_feedback": True}, sets=("force_feedback",)),
     Family("sensor", "a PI loop on the measured contact force, from a noisy and biased force sensor",

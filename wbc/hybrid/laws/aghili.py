@@ -21,6 +21,11 @@ Aghili's decoupling condition).
     τ = P (M q̈_r + h) + (I − P)(M q̈_r + h) − J_cᵀ λ_cmd  =  M q̈_r + h − J_cᵀ λ_cmd,
 
 which gives q̈ = q̈_r and λ = λ_cmd exactly; (I − P)(M q̈_r + h) is the coupling compensation.
+
+With the friction model (``friction=True``: ``aghili_friction``, ``aghili_force_friction``; the dynamics (D_f)
+of ``wbc.hybrid.laws.projector``, M q̈ + h = τ + J_fᵀλ): every torque producing q̈_r is M q̈_r + h − J_fᵀμ, so
+the minimum-norm one is τ = P_f (M q̈_r + h) with λ = (J_fᵀ)⁺(M q̈_r + h), and the force law is
+τ = M q̈_r + h − J_fᵀ λ_cmd (q̈_r still from P, the contact rows J_c).
 """
 
 from __future__ import annotations
@@ -39,13 +44,13 @@ class AghiliProjected(ProjectedLaw):
         super().__init__(task, dt=dt, **kwargs)
 
     def law(self, d):
-        pr = d.proj
+        pr = d.proj_f  # P_f: what removes the constraint's reaction (P without a friction model)
         qdd_r = self.reference_acceleration(d)
         w = d.M @ qdd_r + d.h
         tau_m = pr.P @ w
         if not self.force_term:
             return tau_m, qdd_r, pr.force_from_joint(w)
-        tau = tau_m + (w - pr.P @ w) - d.Jc.T @ d.lam_cmd
+        tau = tau_m + (w - pr.P @ w) - d.force_jacobian.T @ d.lam_cmd
         return tau, qdd_r, d.lam_cmd.copy()
 
 

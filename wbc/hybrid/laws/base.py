@@ -38,6 +38,25 @@ formula is written once, in ``tasks/``:
 Sign conventions (docs/REFERENCES.md, "Conventions"): λ is the force of the environment on the robot;
 M q̈ + h = τ + J_cᵀ λ.  In task coordinates the force the robot applies on the surface is F = −n λ_n.
 
+The friction model (``friction=True``, the controller name gets ``_friction``: e.g. ``khatib_friction``).  By
+default the tool contact is frictionless (basis [n]): kinetic friction is a disturbance to the laws, while the
+QP models it.  With ``friction=True`` the laws model it as the QP does, from the same object: the tool
+contact is the task's sliding ``PointContact`` (μ of the believed surface), whose ``force_jacobian`` is the
+force Jacobian J_f = (n − μ ŝ)ᵀ J_lin (ŝ the smoothed direction of the tool's tangential velocity; J_f = J_c
+on a frictionless surface).  The dynamics become
+
+    M q̈ + h = τ + J_fᵀ λ,        J_c q̈ = b_c                                              (D_f)
+
+and ``HybridQuantities`` carries J_f (``Jf``) and its projection P_f = I − J_f⁺J_f (``proj_f``, the same object
+as ``proj`` without friction).  The projector family uses P_f wherever P acted on torques (the constraint's
+reaction now lies in R(J_fᵀ)), and P (from J_c) where it acts on accelerations (``wbc.hybrid.laws.projector``
+and each law's docstring); the selection family adds the friction force as a feed-forward, the joint torque
+(J_c − J_f)ᵀ λ_cmd = μ λ_cmd J_linᵀ ŝ that cancels the friction the commanded normal force brings
+(``HybridLaw.friction_feedforward``).  The predicted outcome (``qdd``, ``forces``) solves (D_f).
+
+An estimated surface.  With a ``HybridTask.surface_estimate`` (``wbc.hybrid.surface_estimate``) the normal
+n, S, U_m and the contacts' bases are re-derived from the estimate whenever it changes (``set_normal``).
+
 Refusals (``ValueError`` at construction, naming the reason): floating-base models; a planar robot with a
 surface normal out of its plane; laws of the projector family without a contact (P = I − J_c⁺J_c needs
 one); laws of the selection-matrix family with a contact that is not the tool's frictionless normal
@@ -86,7 +105,9 @@ class HybridQuantities:
     b_c: np.ndarray  # m
     lam_cmd: np.ndarray  # m
     qdd_post: np.ndarray  # n
+    Jf: np.ndarray | None = None  # m x n, the contacts' force Jacobians (None or Jc itself: J_f = J_c)
     _proj: ContactProjection | None = None
+    _proj_f: ContactProjection | None = None
 
     @property
     def Jm(self) -> np.ndarray:
@@ -105,6 +126,21 @@ class HybridQuantities:
             self._proj = contact_projection(self.Jc, self.b_c)
         return self._proj
 
+    @property
+    def force_jacobian(self) -> np.ndarray:
+        """J_f (m x n): the map of λ into the dynamics, M q̈ + h = τ + J_fᵀλ (J_c without a friction model)."""
+        return self.Jc if self.Jf is None else self.Jf
+
+    @property
+    def proj_f(self) -> ContactProjection:
+        """The projection of J_f (P_f = I − J_f⁺J_f, QR of J_fᵀ; its ``c`` is unused): ``proj`` itself when
+        J_f = J_c."""
+        if self.Jf is None or self.Jf is self.Jc:
+            return self.proj
+        if self._proj_f is None:
+            self._proj_f = contact_projection(self.Jf)
+        return self._proj_f
+
 
 class HybridLaw(Controller):
     """Base class of the closed-form laws (see the module docstring).
@@ -120,6 +156,8 @@ class HybridLaw(Controller):
         force_references: force references (contact basis, N) for contacts other than the tool's (default:
             the ``normal_force`` of the task's ``extra_contacts``).
         integral_limit: clamp of the force integral (N s).
+        friction: model the kinetic friction of the task's surfaces as the QP does (see the module docstring;
+            the name gets ``_friction``); ignored when ``contacts`` are given.
     """
 
     name = "hybrid_law"
@@ -128,7 +166,10 @@ class HybridLaw(Controller):
     controls_force = False  # the law applies a commanded contact force
 
     def __init__(self, task: HybridTask, dt: float = 1e-3, contacts: Sequence | None = None,
-                 force_references: Mapping | None = None, integral_limit: float = 50.0):
+                 force_references: Mapping | None = None, integral_limit: float = 50.0, friction: bool = False):
+        self.friction_model = bool(friction) and contacts is None
+        if self.friction_model:
+            self.name = f"{type(self).name}_friction"
         if not isinstance(task, HybridTask):
             raise ValueError(f"{self.name}: expected a wbc.hybrid.HybridTask, got {type(task).__name__}")
         robot = task.robot
@@ -148,23 +189,26 @@ class HybridLaw(Controller):
             self.dropped_rotation = True
         self.rows6 = rows6
         self.k = len(rows6)
-        n = task.normal
+        n = task.contact_normal
         if task.surface is not None and task.planar:
             out = 3 - sum(robot.plane)
             if abs(n[out]) > 1e-9:
                 raise ValueError(f"{self.name}: the surface normal {n} leaves the motion plane of planar robot "
                                  f"{robot.name!r}; a planar law cannot express that contact")
-        self.n_task = np.concatenate([n, np.zeros(3)])[rows6]
-        self.S = selection_matrix(n, rows6)
-        w, V = np.linalg.eigh(np.eye(self.k) - self.S)
-        self.Um = V[:, w > 0.5]
+        self.set_normal(n)
+        estimate = task.surface_estimate
+        self._normal_version = None if estimate is None else estimate.version
         gains_p, gains_d = task.gains
         self.Kp, self.Kd = gains_p[rows6], gains_d[rows6]
 
         refs_in = dict(force_references or {})
         if contacts is None:
-            contacts = [] if task.surface is None else [task.tool_contact(frictionless=True)]
-            contacts += task.extra_point_contacts(frictionless=True)
+            if self.friction_model:  # the QP's friction model: sliding contacts with kinetic friction
+                contacts = [] if task.surface is None else [task.tool_contact(sliding=True)]
+                contacts += task.extra_point_contacts(sliding=True)
+            else:
+                contacts = [] if task.surface is None else [task.tool_contact(frictionless=True)]
+                contacts += task.extra_point_contacts(frictionless=True)
             for c in task.extra_contacts:
                 refs_in.setdefault(c.name, c.normal_force)
         self.contacts = list(contacts)
@@ -194,6 +238,18 @@ class HybridLaw(Controller):
         self._tool = self.state.register_frame(task.tool_frame)
         self._Jc = np.zeros((self.m, self.nv))
         self._b_c = np.zeros(self.m)
+        sliding = any(getattr(c, "sliding_mu", 0.0) > 0 for c in self.contacts)  # J_f = J_c without friction
+        self._Jf = np.zeros((self.m, self.nv)) if self.friction_model and sliding else None
+
+    def set_normal(self, normal) -> None:
+        """Derive the task-coordinate quantities of the surface normal ``normal`` (WORLD): n in task
+        coordinates, S = n nᵀ (``selection_matrix``) and U_m, an orthonormal basis of the motion directions
+        (I − S = U_m U_mᵀ).  Called at construction, and each tick the task's surface estimate has moved."""
+        n = np.asarray(normal, dtype=float)
+        self.n_task = np.concatenate([n, np.zeros(3)])[self.rows6]
+        self.S = selection_matrix(n, self.rows6)
+        w, V = np.linalg.eigh(np.eye(self.k) - self.S)
+        self.Um = V[:, w > 0.5]
 
     # ------------------------------------------------------------------ construction helpers
     def _force_task(self, c, refs_in: Mapping) -> ContactForceTask:
@@ -222,7 +278,7 @@ class HybridLaw(Controller):
                 raise ValueError(f"{self.name}: contact {c.name!r} is at frame {c.frame!r}, not at the tool frame "
                                  f"{self.task.tool_frame!r}; the selection matrix cannot express a contact away from "
                                  "the end effector")
-            if c.dim != 1 or not np.allclose(c.basis[:, 0], self.task.normal, atol=1e-9):
+            if c.dim != 1 or not np.allclose(c.basis[:, 0], self.task.contact_normal, atol=1e-9):
                 raise ValueError(f"{self.name}: contact {c.name!r} must be the frictionless normal contact of the task "
                                  "surface (basis [n]); S selects the normal direction only")
 
@@ -260,6 +316,10 @@ class HybridLaw(Controller):
         return self._quantities_from_state(t, measured)
 
     def _quantities_from_state(self, t: float, measured: Mapping[str, np.ndarray]) -> HybridQuantities:
+        estimate = self.task.surface_estimate
+        if estimate is not None and estimate.version != self._normal_version:
+            self.set_normal(estimate.normal)
+            self._normal_version = estimate.version
         st, k = self.state, self._tool
         rows = self.rows6
         J = st.J[k][rows].copy()
@@ -272,19 +332,30 @@ class HybridLaw(Controller):
         o = 0
         for c in self.contacts:
             c.motion_rows(st, Jc[o:o + c.dim], b_c[o:o + c.dim])
+            if self._Jf is not None:
+                self._Jf[o:o + c.dim] = c.force_jacobian(st, Jc[o:o + c.dim])
             o += c.dim
         tick = TickContext(t=t, measured=measured, dt=self.dt)
         lam_cmd = np.concatenate([f.commanded_force(tick) for f in self.force_tasks]) if self.m else np.zeros(0)
         qdd_post = self.posture.acceleration_command(st, t)
         return HybridQuantities(t=t, q=st.q.copy(), v=st.v.copy(), M=st.M.copy(), h=st.h.copy(), J=J, Jdv=Jdv,
                                 ydot=ydot, e=e, edot=edot, a_ref=a_ref, ydd_r=ydd_r, S=self.S, Um=self.Um,
-                                n_task=self.n_task, Jc=Jc.copy(), b_c=b_c.copy(), lam_cmd=lam_cmd, qdd_post=qdd_post)
+                                n_task=self.n_task, Jc=Jc.copy(), b_c=b_c.copy(), lam_cmd=lam_cmd, qdd_post=qdd_post,
+                                Jf=None if self._Jf is None else self._Jf.copy())
 
     def force_command_task(self, d: HybridQuantities) -> np.ndarray:
         """F (k): the force the robot is to apply on the surface in task coordinates, −n λ_cmd (S laws)."""
         if not self.contacts:
             return np.zeros(self.k)
         return -self.n_task * d.lam_cmd[0]
+
+    def friction_feedforward(self, d: HybridQuantities) -> np.ndarray | None:
+        """The selection family's friction feed-forward (n joint torques), (J_c − J_f)ᵀ λ_cmd = μ λ_cmd J_linᵀ ŝ:
+        the torque that cancels the kinetic friction −μ λ_cmd ŝ of the commanded normal force (the sliding
+        contact's model); None without the friction model."""
+        if d.Jf is None:
+            return None
+        return (d.Jc - d.Jf).T @ d.lam_cmd
 
     def law(self, d: HybridQuantities):
         """The law proper: returns (τ, q̈ or None, λ or None)."""
@@ -294,7 +365,7 @@ class HybridLaw(Controller):
         """(τ, q̈, λ): the law, with q̈ and λ it leaves open from the constrained forward dynamics."""
         tau, qdd, lam = self.law(d)
         if qdd is None or lam is None:
-            qdd_p, lam_p = constrained_forward_dynamics(d.M, d.h, tau, d.Jc, d.b_c)
+            qdd_p, lam_p = constrained_forward_dynamics(d.M, d.h, tau, d.Jc, d.b_c, d.Jf)
             qdd = qdd_p if qdd is None else qdd
             lam = lam_p if lam is None else lam
         return np.asarray(tau, dtype=float), np.asarray(qdd, dtype=float), np.asarray(lam, dtype=float)

@@ -12,6 +12,8 @@ redundant arms, the dynamically consistent null space J̄ = M⁻¹JᵀΛ with τ
 
 On a rigid, flat, frictionless contact at the tool with J_c v = 0 and no drift stabilisation this gives
 exactly (I − S) ÿ = (I − S) ÿ_r and λ = λ_cmd: the channels decouple (``tests/test_laws_decoupling.py``).
+With the friction model (``khatib_friction``) the torque adds the friction feed-forward (J_c − J_f)ᵀ λ_cmd
+(``HybridLaw.friction_feedforward``): the operational force μ λ_cmd ŝ that cancels the modelled kinetic friction.
 """
 
 from __future__ import annotations
@@ -53,4 +55,7 @@ class Khatib(HybridLaw):
         if self.k < self.nv:
             Jbar = MiJt @ Lam  # n x k
             tau = tau + d.M @ d.qdd_post - d.J.T @ (Jbar.T @ (d.M @ d.qdd_post))
+        friction = self.friction_feedforward(d)
+        if friction is not None:
+            tau = tau + friction
         return tau, None, None

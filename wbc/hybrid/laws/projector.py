@@ -19,6 +19,20 @@ for b_c = −J̇_c v this is Aghili's C q̇ with C = −J_c⁺ J̇_c.  Everythin
 of C q̇ so that the laws keep the same contact rows (drift stabilisation included) as the QP.
 
 Mistry–Righetti 2011 (docs/REFERENCES.md [39], review eq. (26)):  M_c = P M + I − P,  M_c q̈ + P h − c = P τ.
+
+With kinetic friction (the laws' ``friction=True``, ``wbc.hybrid.laws.base``) the contact force enters the
+dynamics through the force Jacobian J_f = (n − μ ŝ)ᵀ J_lin instead of J_c:
+
+    M q̈ + h = τ + J_fᵀ λ,        J_c q̈ = b_c                                               (D_f)
+
+The reaction then lies in R(J_fᵀ), so the projector that removes it is P_f = I − J_f⁺ J_f (the
+``ContactProjection`` of J_f), while the permissible accelerations are still those of J_c (P, c).  Premultiplying
+(D_f) by P_f and adding J_f⁺ times the contact rows (J_f⁺ is injective, its range R(J_fᵀ) complements P_f's):
+
+    M_cf q̈ = P_f (τ − h) + J_f⁺ b_c,        M_cf = P_f M + J_f⁺ J_c                         (D_f')
+
+which is Mistry–Righetti's form when J_f = J_c (J_c⁺J_c = I − P, J_c⁺b_c = c).  M_cf is invertible iff
+J_c M⁻¹ J_fᵀ is (the condition for (D_f) to have one solution).
 Aghili's projected dynamics (review eq. (23)-(25)) and the identities that link the two forms are written
 out in docs/REFERENCES.md; ``tests/oracles.py`` implements them as independent test oracles.
 """
@@ -51,6 +65,10 @@ class ContactProjection:
         """(J_cᵀ)⁺ w = R⁻¹ Q_cᵀ w: the λ with J_cᵀλ = (I − P) w."""
         return np.linalg.solve(self.R, self.Qc.T @ w)
 
+    def joint_from_rows(self, b: np.ndarray) -> np.ndarray:
+        """J_c⁺ b = Q_c R⁻ᵀ b (b: m, or m x k): the minimum-norm solution of J_c x = b."""
+        return self.Qc @ np.linalg.solve(self.R.T, np.asarray(b, dtype=float))
+
 
 def contact_projection(Jc: np.ndarray, b_c: np.ndarray | None = None) -> ContactProjection:
     """Decompose J_c (m x n, full row rank) once; raises ``SingularLaw`` if its rank is below m."""
@@ -71,18 +89,23 @@ def contact_projection(Jc: np.ndarray, b_c: np.ndarray | None = None) -> Contact
     return ContactProjection(Jc, Qc, Qu, R, P, c)
 
 
-def mistry_inertia(M: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """Mistry–Righetti's M_c = P M + I − P."""
-    return P @ M + np.eye(M.shape[0]) - P
+def mistry_inertia(M: np.ndarray, P: np.ndarray, coupling: np.ndarray | None = None) -> np.ndarray:
+    """Mistry–Righetti's M_c = P M + I − P; with ``coupling`` = J_f⁺ J_c (kinetic friction, (D_f')) and P = P_f,
+    M_cf = P_f M + J_f⁺ J_c."""
+    if coupling is None:
+        return P @ M + np.eye(M.shape[0]) - P
+    return P @ M + coupling
 
 
-def constrained_forward_dynamics(M, h, tau, Jc, b_c):
-    """(q̈, λ) of (D) through the Schur complement of M (what the laws use to predict the outcome of a
-    torque): one solve with M for [τ − h, J_cᵀ], one with J_c M⁻¹ J_cᵀ."""
+def constrained_forward_dynamics(M, h, tau, Jc, b_c, Jf=None):
+    """(q̈, λ) of (D) — or of (D_f) with the force Jacobian ``Jf`` (m x n) — through the Schur complement of M
+    (what the laws use to predict the outcome of a torque): one solve with M for [τ − h, J_fᵀ], one with
+    J_c M⁻¹ J_fᵀ (J_f = J_c by default)."""
     n = M.shape[0]
     w = np.asarray(tau, float) - h
     Jc = np.atleast_2d(np.asarray(Jc, float)).reshape(-1, n)
-    X = np.linalg.solve(M, np.column_stack([w, Jc.T]))
+    Jf = Jc if Jf is None else np.atleast_2d(np.asarray(Jf, float)).reshape(-1, n)
+    X = np.linalg.solve(M, np.column_stack([w, Jf.T]))
     qdd_free, MiJt = X[:, 0], X[:, 1:]
     if Jc.shape[0] == 0:
         return qdd_free, np.zeros(0)

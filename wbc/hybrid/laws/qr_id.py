@@ -14,7 +14,9 @@ so the second block eliminates λ.  The minimum-norm torque that realises a cons
     τ = (Q_uᵀ Sᵀ)⁺ Q_uᵀ (M q̈_d + h),      λ = R⁻¹ Q_cᵀ (M q̈_d + h − Sᵀ τ).
 
 For a fixed base (S = I) (Q_uᵀ)⁺ = Q_u, Q_u Q_uᵀ = P and this is Aghili's P(M q̈_d + h); computed here
-through the QR factors, independently of ``wbc.hybrid.laws.aghili``.
+through the QR factors, independently of ``wbc.hybrid.laws.aghili``.  With the friction model (``qr_id_friction``)
+the QR is that of J_fᵀ (the dynamics M q̈ + h = Sᵀτ + J_fᵀλ of ``wbc.hybrid.laws.projector``), q̈_d still meeting
+the contact rows J_c.
 """
 
 from __future__ import annotations
@@ -40,5 +42,5 @@ class QRInverseDynamics(ProjectedLaw):
 
     def law(self, d):
         qdd_d = self.reference_acceleration(d)
-        tau, lam = qr_torque(d.proj, d.M @ qdd_d + d.h, np.eye(self.nv))  # S_a = I: fixed base
+        tau, lam = qr_torque(d.proj_f, d.M @ qdd_d + d.h, np.eye(self.nv))  # S_a = I: fixed base; QR of J_fᵀ
         return tau, qdd_d, lam

@@ -19,6 +19,9 @@ Jᵀ S (docs/REFERENCES.md [19], [23]; review eq. (11), (13)-(14)).  Two variant
     zero at rest with a constant reference (so it does not enter the An–Hollerbach linearisation);
   - F (task coordinates): the force the robot applies on the surface, the reference plus the PI term.
 
+With the friction model (``raibert_craig_friction``, ``fisher_mujtaba_friction``): + (J_c − J_f)ᵀ λ_cmd, the
+friction feed-forward of ``HybridLaw.friction_feedforward``.
+
 Linearised about rest in free space (without gravity, or with it compensated; zero force reference) both
 variants give
 
@@ -61,4 +64,7 @@ class KinematicSelectionLaw(HybridLaw):
         if null is not None:
             tau = tau + null
         tau = tau + d.J.T @ (d.S @ self.force_command_task(d))
+        friction = self.friction_feedforward(d)
+        if friction is not None:
+            tau = tau + friction
         return tau, None, None

@@ -107,4 +107,7 @@ class Stiffness(KinematicSelectionLaw):
         if null is not None:
             tau = tau + null
         tau = tau + d.J.T @ (d.S @ self.force_command_task(d))
+        friction = self.friction_feedforward(d)  # the friction model's feed-forward (None without it)
+        if friction is not None:
+            tau = tau + friction
         return tau, None, None

@@ -12,7 +12,8 @@ i.e. the motion error is filtered by P and the force command by I − P ((I − 
 joint-gain inertia of the kinematic laws (``wbc.hybrid.laws.selection``).  The full task error is mapped,
 normal component included: the projector, not a selection matrix, removes what the contact forbids (in
 the Euclidean metric of joint space).  The scheme works unchanged for several contacts or contacts away
-from the tool (J_c stacks them; each needs a force reference).
+from the tool (J_c stacks them; each needs a force reference).  With the friction model (``west_asada_friction``)
+the force torque is τ_F = −J_fᵀ λ_cmd, filtered by I − P_f (it passes whole), the motion still by P.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ class WestAsada(ProjectedLaw):
         if self.k < self.nv:
             tq = self.inertia * d.qdd_post
             motion = motion + P @ (tq - Jp @ (d.J @ tq))
-        tau_F = -d.Jc.T @ d.lam_cmd
-        tau = d.h + motion + (tau_F - P @ tau_F)
+        tau_F = -d.force_jacobian.T @ d.lam_cmd
+        Pf = d.proj_f.P
+        tau = d.h + motion + (tau_F - Pf @ tau_F)
         return tau, None, None

@@ -11,7 +11,9 @@ command in the remaining null space for redundant arms).  Under the rigid contac
 linear and decoupled: (I − S) ÿ = (I − S) u₁ and the force the robot applies is u₂ in the force
 directions (λ = λ_cmd).  u₁ = a_ref + K_d ė + K_p e is the PD motion command; u₂ = −n λ_cmd with λ_cmd
 the force reference plus the PI force feedback of the task (Yoshikawa et al. use PD on motion and PI on
-force to remove the steady-state force error).
+force to remove the steady-state force error).  With the friction model (``yoshikawa_friction``) the torque adds
+the friction feed-forward (J_c − J_f)ᵀ λ_cmd (``HybridLaw.friction_feedforward``), which makes it
+M q̈_d + h − J_fᵀ λ_cmd, the friction-model ``aghili_force``'s form.
 """
 
 from __future__ import annotations
@@ -43,4 +45,7 @@ class Yoshikawa(HybridLaw):
         qdd_d = self.desired_acceleration(d)
         u2 = self.force_command_task(d)
         tau = d.M @ qdd_d + d.h + d.J.T @ (d.S.T @ u2)
+        friction = self.friction_feedforward(d)
+        if friction is not None:
+            tau = tau + friction
         return tau, None, None
