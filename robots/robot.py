@@ -160,7 +160,7 @@ def add_surfaces(spec: mujoco.MjSpec, surfaces: tuple[Surface, ...]) -> None:
             g.condim = 3  # MuJoCo's friction cone, coefficient mu (a sticking foot stays put)
         else:
             # Normal forces only: friction is applied by wbc.simulation as kinetic Coulomb friction (MuJoCo's
-            # own soft friction makes a tool that is driven along a surface hop off it, see wbc/simulation.py).
+            # own soft friction makes a tool that is driven along a surface hop off it, see wbc/simulation/mujoco_loop.py).
             g.condim = 1
         g.friction = [s.mu, 0.005, 0.0001]
         g.solref = list(SURFACE_SOLREF)

@@ -9,7 +9,7 @@ Friction model (``Surface.friction``):
 
 * ``"wbc"`` (the default, used by every fixed-base scene): the MuJoCo geom has ``condim=1`` (normal forces
   only) and ``wbc.simulation`` applies kinetic Coulomb friction with coefficient ``mu`` itself; MuJoCo's
-  soft friction made a tool driven *along* a surface hop off it (see wbc/simulation.py).
+  soft friction made a tool driven *along* a surface hop off it (see wbc/simulation/mujoco_loop.py).
 * ``"mujoco"`` (the default of :func:`floor`): the geom has ``condim=3`` and MuJoCo's own friction cone
   with coefficient ``mu`` acts.  Standing feet mostly *stick*, and a sticking contact is what MuJoCo's
   friction constraint models well, whereas the regularised Coulomb force of ``"wbc"`` lets a loaded

@@ -1,6 +1,6 @@
-"""Cases shared by the tests of the closed-form laws (``wbc.laws``), and the registry/interface tests.
+"""Cases shared by the tests of the closed-form laws (``wbc.hybrid.laws``), and the registry/interface tests.
 
-The oracles here are independent of ``wbc.laws``: M, h, J_c and J̇_c v come straight from pinocchio,
+The oracles here are independent of ``wbc.hybrid.laws``: M, h, J_c and J̇_c v come straight from pinocchio,
 the constrained dynamics from one dense KKT solve.
 """
 

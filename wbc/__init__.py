@@ -4,10 +4,13 @@ The engine (this package's top level; it loads neither MuJoCo nor meshcat):
   - ``wbc.QPController``: one QP per tick over [q̈; τ; λ] built from ``tasks`` objects;
   - ``wbc.Controller``, ``wbc.ControlResult``, ``wbc.Status``: the interface every controller shares;
   - ``wbc.RobotState`` (one pinocchio pass per tick), ``wbc.protocol`` (what tasks implement),
-    ``wbc.formulation``, ``wbc.solvers``, ``wbc.reference``, ``wbc.ik``, ``wbc.switching``.
-On top of it, each its own layer: ``wbc.hybrid`` (the hybrid motion/force study: task description,
-closed-form laws, uncertainty, scenarios), ``wbc.simulation`` (closed loop against MuJoCo, logs,
-metrics) and ``wbc.view`` (meshcat).  docs/DESIGN.md draws the map.
+    ``wbc.formulation``, ``wbc.solvers``, ``wbc.relaxation``, ``wbc.reference``, ``wbc.ik``, ``wbc.switching``,
+    ``wbc.monitor`` (a fault monitor around any controller) and ``wbc.native`` (the compiled tick's binding).
+On top of it, each its own layer: ``wbc.simulation`` (closed loop against MuJoCo, logs, metrics, injected
+faults), ``wbc.hybrid`` (the hybrid motion/force study: task description, closed-form laws, uncertainty,
+scenarios), ``wbc.legged`` (the floating-base scenarios' data and the projector laws on a floating base),
+``wbc.campaign`` (many runs as statistics, on every core or on Ray) and ``wbc.view`` (meshcat).
+docs/DESIGN.md draws the map.
 
 Reproducible runs: importing wbc makes proxsuite load its generic (non-SIMD) build, unless proxsuite was
 imported first or ``WBC_DETERMINISTIC=0`` is set.  Its AVX2 and AVX-512 builds round differently with the
