@@ -1,7 +1,7 @@
 """The README's pictures: one meshcat snapshot per scenario (one controller's run), rendered by headless Chromium.
 
-One PNG per picture: wall, incline, wipe, multicontact, make_break (the run at a fixed time of each) and
-kinematic_stability (Raibert–Craig diverging from its most unstable configuration; always that law).  The
+One PNG per picture: wall, incline, wipe, multicontact, make_break, quadruped (a foot in the air) and
+humanoid (on one foot) — the run at a fixed time of each — and kinematic_stability (Raibert–Craig diverging from its most unstable configuration; always that law).  The
 pictures go to the untracked folder out/img unless --out says otherwise; --refresh-images writes the
 committed docs/img instead (the README's pictures: every picture, with the qp controller).  Needs a
 Chromium-family browser on PATH (Debian: apt-get install chromium); without one, exits with status 1 before
@@ -17,18 +17,23 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
+import pinocchio as pin
+
 import robots
 import scenarios
-from scenarios import kinematic_stability, make_break
+from scenarios import humanoid, kinematic_stability, make_break, quadruped
 from scenarios.cli.flags import check_value, controllers, output_folder, parse, scenario_list, script_parser, selected_controllers
 from scenarios.cli.output import progress
 from wbc.hybrid import COMPARED_NAMES, make_controller
 from wbc.hybrid.scenario import Variant
+from wbc.legged import RUNNABLE_NAMES
 from wbc.view import Viewer, screenshot
 from wbc.view.chromium import BROWSERS, chromium
 
 SHOTS = {"wall": 1.6, "incline": 1.6, "wipe": 1.6, "multicontact": 1.6, "make_break": 3.0}  # scenario: time (s)
-PICTURES = tuple(SHOTS) + ("kinematic_stability",)
+#: scenario, time (s), camera distance (in heights of the centre of mass)
+LEGGED = {"quadruped": (quadruped.SCENARIO, 5.4, 3.0), "humanoid": (humanoid.SCENARIO, 5.0, 1.4)}
+PICTURES = tuple(SHOTS) + tuple(LEGGED) + ("kinematic_stability",)
 DEFAULT_OUT = "out/img"  # untracked (.gitignore)
 DOCS_IMG = Path(__file__).resolve().parent.parent / "docs" / "img"  # the README's pictures (committed)
 
@@ -96,6 +101,25 @@ def main(argv=None) -> None:
         viewer = Viewer(robot, controller, targets={"target": "position"}, friction_cones=True, q0=q0, live=False,
                         meshes="visual")
         viewer.snapshot(log, out / f"{name}.png", t=t)
+        progress(f"    {out / f'{name}.png'}")
+    for name in (n for n in args.only if n in LEGGED):
+        scenario, t, distance = LEGGED[name]
+        progress(f"{name} ...")
+        legged = name_ if name_ in RUNNABLE_NAMES else "qp"
+        if legged != name_:
+            progress(f"    {name_} cannot run {name}: the picture shows qp")
+        robot, task = scenario.build()
+        controller = scenario.controller(legged, task)
+        _, log = scenario.simulate(legged, t + 0.05)
+        # forces drawn so that the robot's weight is 0.4 m long; no friction cones (at the arms' scale they hide
+        # the robot); the camera ``distance`` heights away, looking at the centre of mass
+        weight = 9.81 * pin.computeTotalMass(robot.model)
+        height = float(pin.centerOfMass(robot.model, robot.model.createData(), robot.q0)[2])
+        camera = {"target": [0.0, 0.0, height],
+                  "position": [distance * height, -distance * height, (distance - 0.8) * height]}
+        viewer = Viewer(robot, controller, targets={"com": "com"}, friction_cones=False, q0=robot.q0, live=False,
+                        meshes="visual", force_scale=0.4 / weight, camera=camera)
+        viewer.snapshot(log, out / f"{name}.png", t=t, tail=0.2)
         progress(f"    {out / f'{name}.png'}")
     if "kinematic_stability" in args.only:
         progress("kinematic_stability ...")  # Raibert–Craig diverging from its worst configuration

@@ -26,13 +26,14 @@ LAYOUT_CONFIGURATIONS = 60  # about this many of the run's configurations place 
 
 
 class LogSlice:
-    """The first ``n`` ticks of a run log (what a replay reads of it)."""
+    """Ticks ``start`` to ``n`` − 1 of a run log (what a replay reads of it; default: the first ``n``)."""
 
-    def __init__(self, log: Any, n: int):
-        self.t, self.q = log.t[:n], log.q[:n]
-        self.measured = {k: a[:n] for k, a in log.measured.items()}
-        self.commanded = {k: a[:n] for k, a in log.commanded.items()}
-        self.references = {k: a[:n] for k, a in log.references.items()}
+    def __init__(self, log: Any, n: int, start: int = 0):
+        cut = slice(start, n)
+        self.t, self.q = log.t[cut], log.q[cut]
+        self.measured = {k: a[cut] for k, a in log.measured.items()}
+        self.commanded = {k: a[cut] for k, a in log.commanded.items()}
+        self.references = {k: a[cut] for k, a in log.references.items()}
 
 
 def add_track(anim: Animation, vis: Any, path: str, prop: str, jstype: str, values: list, fps: float,

@@ -180,12 +180,15 @@ class Viewer:
         return write_replay(self, log, path, self.fps if fps is None else float(fps), loop=loop, title=title)
 
     def snapshot(self, log: Any, png: str | os.PathLike, t: float | None = None,
-                 size: tuple[int, int] = (800, 600)) -> Path:
+                 size: tuple[int, int] = (800, 600), tail: float | None = None) -> Path:
         """A PNG (``size`` pixels) of the run at time ``t`` (s, default: its end), rendered by headless
-        Chromium from a replay of the log up to ``t`` (README pictures; needs ``chromium``)."""
+        Chromium from a replay of the log up to ``t`` (README pictures; needs ``chromium``); with ``tail``, a
+        replay of the last ``tail`` seconds only (a robot with many meshes: a long replay makes software WebGL
+        render every frame of it)."""
         n = len(log.t)
         k = n - 1 if t is None else int(np.clip(np.searchsorted(log.t, t, side="right") - 1, 0, n - 1))
-        upto = LogSlice(log, k + 1)
+        start = 0 if tail is None else int(np.searchsorted(log.t, log.t[k] - tail, side="left"))
+        upto = LogSlice(log, k + 1, start)
         with tempfile.TemporaryDirectory(prefix="wbc-snapshot-") as tmp:
             page = self.record(upto, Path(tmp) / "snapshot.html", loop=False)
             budget = int(1000 * (float(upto.t[-1] - upto.t[0]) + 3.0))
