@@ -1,8 +1,8 @@
 """The README's pictures: one meshcat snapshot per scenario (one controller's run), rendered by headless Chromium.
 
 One PNG per picture: wall, incline, wipe, multicontact, make_break, quadruped (a foot in the air) and
-humanoid (on one foot) — the run at a fixed time of each — and kinematic_stability (Raibert–Craig diverging from its most unstable configuration; always that law).  The
-pictures go to the untracked folder out/img unless --out says otherwise; --refresh-images writes the
+humanoid (on one foot) — the run at a fixed time of each — and kinematic_stability (Raibert–Craig diverging
+from its most unstable configuration; always that law).  The pictures go to the untracked folder out/img unless --out says otherwise; --refresh-images writes the
 committed docs/img instead (the README's pictures: every picture, with the qp controller).  Needs a
 Chromium-family browser on PATH (Debian: apt-get install chromium); without one, exits with status 1 before
 any work.  It runs fixed scenes: there is no --duration, --json, --log, --plot, --view or --record.
