@@ -39,6 +39,7 @@ from wbc.hybrid.scenario import COUPLING_COLUMNS, Variant
 METRICS = ("force_rms_N", "motion_rms_m", "effort_Nm2s", "peak_torque_Nm", "contact_loss", "failed_ticks")
 SPLIT = ("force_rms_N", "motion_rms_m", "coupling_motion_to_force_N", "coupling_force_to_motion_m")
 RUNS = {"nominal": {}, "force": {"force_offset": 5.0}, "motion": {"motion_rate": 1.5}}
+REFUSED_FLAGS = ("log", "plot", "record", "view", "view_host")  # standard flags it refuses: hidden from --help
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,9 @@ def run_study(names, scenario_name: str = "wipe", duration: float = 5.0, solver:
 
 def parser() -> argparse.ArgumentParser:
     ap = scenario_parser(__doc__.splitlines()[0], 5.0, doc=__doc__, settle=0.5, default_controller="all")
+    for action in ap._actions:  # refused in main (tables only): not offered in --help
+        if action.dest in REFUSED_FLAGS:
+            action.help = argparse.SUPPRESS
     ap.add_argument("--scenario", type=scenario_list(scenarios.names()), default=["wipe"], metavar="NAME",
                     help=f"the contact scenario, one of {', '.join(scenarios.names())} (default: wipe)")
     ap.add_argument("--workers", type=positive_int, default=None, metavar="N",
@@ -152,7 +156,7 @@ def main(argv=None) -> dict:
     def check(args):
         if len(args.scenario) != 1:
             ap.error("argument --scenario: give one scenario")
-        for flag in ("log", "plot", "record", "view"):
+        for flag in ("log", "plot", "record", "view"):  # --view-host needs --view
             if getattr(args, flag):
                 ap.error(f"argument --{flag}: this script writes tables only (--json); run the scenario script with "
                          "--law-friction for logs, plots, replays or a live view")

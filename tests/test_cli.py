@@ -35,7 +35,8 @@ from wbc.view.chromium import chromium
 REPO = Path(__file__).resolve().parents[1]
 SCRIPTS = {name: f"scenarios/{name}.py" for name in (
     "wall", "incline", "wipe", "multicontact", "make_break", "kinematic_stability", "compare", "robustness",
-    "report", "screenshots", "singularity", "aghili_condition", "faults")} | {"solvers": "benchmarks/solvers.py"}
+    "report", "screenshots", "singularity", "aghili_condition", "faults", "sampling", "unknown_surface", "friction",
+    "claims", "campaign", "quadruped", "humanoid")} | {"solvers": "benchmarks/solvers.py"}
 HAVE_CHROMIUM = chromium() is not None
 STANDARD = ("--controller", "--duration", "--json", "--log", "--plot", "--view", "--view-host", "--record")
 #: the flags each script must offer (its --help must show each with a description and a default)
@@ -58,12 +59,27 @@ FLAGS = {
     "screenshots": ("--controller", "--only", "--out", "--refresh-images"),
     "solvers": ("--ticks", "--solvers", "--json"),
     "faults": ("--controller", "--duration", "--json", "--log", "--plot", "--solver", "--list", "--fault", "--scenario"),
+    "sampling": STANDARD + ("--solver", "--list", "--scenario", "--periods", "--delays", "--timeconsts", "--force-gains",
+                            "--maps", "--mu", "--workers"),
+    "unknown_surface": STANDARD + ("--solver", "--list", "--scenario", "--tilts", "--azimuth", "--feed-forward",
+                                   "--workers"),
+    "friction": ("--controller", "--duration", "--json", "--solver", "--list", "--scenario", "--workers"),
+    "claims": ("--claims", "--tiny", "--workers", "--json", "--solver"),
+    "campaign": ("--preset", "--scenario", "--controllers", "--variant", "--samples", "--seed", "--duration", "--solver",
+                 "--out", "--workers", "--ray", "--resume", "--retry-failed", "--list-variants", "--dry-run",
+                 "--summary-only", "--no-plots", "--quiet", "--lost-contact-above", "--diverged-chatter-above",
+                 "--diverged-motion-above"),
+    "quadruped": STANDARD + ("--solver", "--list", "--push-force", "--push-duration"),
+    "humanoid": STANDARD + ("--solver", "--list", "--push-force", "--push-duration"),
 }
 #: the standard flags a script leaves out on purpose (the README says so script by script)
 LEFT_OUT = {"kinematic_stability": ("--controller",), "robustness": ("--plot", "--view", "--view-host", "--record"),
             "aghili_condition": ("--log", "--view", "--view-host", "--record"),
             "report": STANDARD, "screenshots": STANDARD[1:], "solvers": tuple(f for f in STANDARD if f != "--json"),
-            "faults": ("--view", "--view-host", "--record")}
+            "faults": ("--view", "--view-host", "--record"),
+            "friction": ("--log", "--plot", "--view", "--view-host", "--record"),  # tables only: refused, not shown
+            "claims": tuple(f for f in STANDARD if f != "--json"),
+            "campaign": tuple(f for f in STANDARD if f != "--duration")}
 
 
 @dataclass
@@ -100,6 +116,8 @@ BAD = {
     "report_missing_folder": Case("report", ("--results", "/nonexistent"), ("--results", "/nonexistent", "existing folder")),
     "screenshots_without_chromium": Case("screenshots", ("--out", "{tmp}/img"), ("chromium", "apt-get install chromium"),
                                          status=1, env={"PATH": "{tmp}/bin"}),
+    "claims_unknown_claim": Case("claims", ("--claims", "9", "--tiny", "--json", "{tmp}/new/c.json"),
+                                 ("--claims", "'9'", "from 1 to 7")),
 }
 
 #: every other check, through the scripts' ``main(argv)`` in this process (the same parsers, faster)
@@ -171,6 +189,52 @@ BAD_IN_PROCESS = {
                                  ("--fault", "'nosuch'", "surface_vanish", "'all'")),
     "faults_too_short": Case("faults", ("--scenario", "wall", "--duration", "1", "--json", "{tmp}/f.json"),
                              ("--duration", "need at least 1.7 s")),
+    "sampling_unknown_controller": Case("sampling", ("--controller", "qp,nosuch", "--json", "{tmp}/s.json"),
+                                        ("--controller", "'nosuch'", "khatib", "'all'")),
+    "sampling_zero_period": Case("sampling", ("--periods", "1,0"), ("--periods", "'0'", "ms, >= 0.2")),
+    "sampling_nan_delay": Case("sampling", ("--delays", "0,nan"), ("--delays", "'nan'", ">= 0")),
+    "sampling_soft_limit_timeconst": Case("sampling", ("--timeconsts", "0.1"), ("--timeconsts", "'0.1'", ">= 0.5")),
+    "sampling_unpaired_gains": Case("sampling", ("--force-gains", "0.5:20,0.5"), ("--force-gains", "'0.5'", "KP:KI")),
+    "sampling_negative_gain": Case("sampling", ("--force-gains=-1:20",), ("--force-gains", "'-1:20'", ">= 0")),
+    "sampling_unknown_map": Case("sampling", ("--maps", "period_delay,foo", "--plot", "{tmp}/s.png"),
+                                 ("--maps", "'period_delay,foo'", "period_stiffness")),
+    "sampling_two_scenarios": Case("sampling", ("--scenario", "wall,wipe"), ("--scenario", "one scenario")),
+    "sampling_negative_mu": Case("sampling", ("--mu", "-0.1"), ("--mu", "'-0.1'", ">= 0")),
+    "unknown_surface_nan_tilt": Case("unknown_surface", ("--tilts", "0,nan", "--json", "{tmp}/u.json"),
+                                     ("--tilts", "'nan'", "|a| <= 45")),
+    "unknown_surface_steep_tilt": Case("unknown_surface", ("--tilts", "50"), ("--tilts", "'50'", "|a| <= 45")),
+    "unknown_surface_negative_duration": Case("unknown_surface", ("--duration", "-1"), ("--duration", "'-1'", "at least 0.001")),
+    "unknown_surface_infinite_azimuth": Case("unknown_surface", ("--azimuth", "inf"), ("--azimuth", "'inf'", "finite")),
+    "friction_unknown_controller": Case("friction", ("--controller", "nosuch", "--json", "{tmp}/f.json"),
+                                        ("--controller", "'nosuch'", "khatib")),
+    "friction_negative_duration": Case("friction", ("--duration", "-1"), ("--duration", "'-1'", "at least 0.001")),
+    "friction_plot_refused": Case("friction", ("--plot", "{tmp}/f.png"), ("--plot", "tables only", "--law-friction")),
+    "friction_zero_workers": Case("friction", ("--workers", "0"), ("--workers", "'0'", ">= 1")),
+    "claims_zero": Case("claims", ("--claims", "0,1"), ("--claims", "'0,1'", "from 1 to 7")),
+    "claims_not_a_number": Case("claims", ("--claims", "one"), ("--claims", "'one'", "from 1 to 7")),
+    "claims_unknown_solver": Case("claims", ("--solver", "nosuch"), ("--solver", "'nosuch'", "proxsuite")),
+    "claims_json_is_a_folder": Case("claims", ("--tiny", "--json", "{tmp}/folder"), ("--json", "folder", "is a folder"),
+                                    setup={"folder/keep": ""}),
+    "campaign_negative_duration": Case("campaign", ("--scenario", "wall", "--variant", "payload", "--duration", "-1",
+                                                    "--out", "{tmp}/o"), ("--duration", "'-1'", "at least 0.001")),
+    "campaign_unknown_variant": Case("campaign", ("--scenario", "wall", "--variant", "payload+nosuch", "--out", "{tmp}/o"),
+                                     ("--variant", "'nosuch'", "masses", "'+'")),
+    "campaign_unknown_controller": Case("campaign", ("--preset", "model", "--controllers", "qp,nosuch", "--out",
+                                                     "{tmp}/o"), ("--controllers", "'nosuch'", "khatib")),
+    "campaign_zero_samples": Case("campaign", ("--preset", "model", "--samples", "0", "--out", "{tmp}/o"),
+                                  ("--samples", "'0'", ">= 1")),
+    "campaign_without_out": Case("campaign", ("--scenario", "wall", "--variant", "payload"),
+                                 ("--out", "required", "--dry-run")),
+    "campaign_retry_without_resume": Case("campaign", ("--preset", "model", "--retry-failed", "--out", "{tmp}/o"),
+                                          ("--retry-failed", "--resume")),
+    "campaign_nan_threshold": Case("campaign", ("--preset", "model", "--lost-contact-above", "nan", "--out", "{tmp}/o"),
+                                   ("--lost-contact-above", "'nan'", "finite")),
+    "quadruped_unknown_controller": Case("quadruped", ("--controller", "qp,nosuch", "--json", "{tmp}/q.json"),
+                                         ("--controller", "'nosuch'", "mistry_righetti")),
+    "quadruped_negative_push": Case("quadruped", ("--push-force", "-1"), ("--push-force", "'-1'", ">= 0")),
+    "quadruped_negative_duration": Case("quadruped", ("--duration", "-1"), ("--duration", "'-1'", "at least 0.001")),
+    "humanoid_nan_duration": Case("humanoid", ("--duration", "nan", "--plot", "{tmp}/h.png"), ("--duration", "'nan'", "finite")),
+    "humanoid_zero_push_duration": Case("humanoid", ("--push-duration", "0"), ("--push-duration", "'0'", "> 0")),
 }
 
 #: one short good run per script: (case, files it must write, JSON files among them)
@@ -196,6 +260,23 @@ GOOD = {
                                                   "0.6", "--json", "{tmp}/ac.json", "--plot", "{tmp}/ac.png")),
     "solvers": Case("solvers", ("--ticks", "3", "--solvers", "daqp", "--json", "{tmp}/solvers.json")),
     "faults": Case("faults", ("--scenario", "wall", "--fault", "sensor_dropout", "--duration", "1.4", "--json", "{tmp}/f.json")),
+    "sampling": Case("sampling", ("--controller", "qp", "--periods", "10", "--delays", "0", "--timeconsts", "2", "--maps",
+                                  "period_delay", "--duration", "0.6", "--workers", "1", "--json", "{tmp}/s/sampling.json",
+                                  "--plot", "{tmp}/sampling.png", "--log", "{tmp}/l/run.npz")),
+    "unknown_surface": Case("unknown_surface", ("--controller", "qp", "--tilts", "10", "--duration", "0.6", "--workers",
+                                                "1", "--json", "{tmp}/u.json", "--plot", "{tmp}/p/u.png", "--log",
+                                                "{tmp}/l/run.npz")),
+    "friction": Case("friction", ("--controller", "qp,khatib", "--duration", "0.55", "--workers", "1", "--json",
+                                  "{tmp}/f/friction.json")),
+    # claims 4 and 7 in process, with their rows' keys: tests/test_claims.py; here claim 1 (the cheapest)
+    "claims": Case("claims", ("--tiny", "--claims", "1", "--workers", "1", "--json", "{tmp}/c/claims.json")),
+    # campaign.py's runs, --resume and --summary-only: tests/test_campaign.py; here the dry run (writes nothing)
+    "campaign": Case("campaign", ("--preset", "sensor", "--scenario", "wall", "--controllers", "qp,khatib", "--dry-run")),
+    # quadruped.py's --json and --log: tests/test_legged_scenarios.py; here --plot and --record
+    "quadruped": Case("quadruped", ("--duration", "0.6", "--json", "{tmp}/q.json", "--plot", "{tmp}/p/q.png", "--record",
+                                    "{tmp}/r/q.html")),
+    "humanoid": Case("humanoid", ("--duration", "0.6", "--json", "{tmp}/h/humanoid.json", "--plot", "{tmp}/humanoid.png",
+                                  "--log", "{tmp}/l/h.npz")),
 }
 WRITES = {
     "wall": ("a/wall.json", "b/c/run_qp.npz", "b/c/run_khatib.npz", "wall.png", "d/replay_qp.html", "d/replay_khatib.html"),
@@ -207,6 +288,10 @@ WRITES = {
     "screenshots": ("img/wall.png",), "solvers": ("solvers.json",),
     "singularity": ("sing.json", "sing.png", "l/run.npz"), "aghili_condition": ("ac.json", "ac.png"),
     "faults": ("f.json",),
+    "sampling": ("s/sampling.json", "sampling.png", "l/run_qp_cell_0.npz"),
+    "unknown_surface": ("u.json", "p/u.png", "l/run_qp_tilt10_belief.npz", "l/run_qp_tilt10_estimate.npz"),
+    "friction": ("f/friction.json",), "claims": ("c/claims.json",), "campaign": (),
+    "quadruped": ("q.json", "p/q.png", "r/q.html"), "humanoid": ("h/humanoid.json", "humanoid.png", "l/h.npz"),
 }
 
 
@@ -367,6 +452,28 @@ def test_refusals_and_nested_results_are_kept(ran):
     assert "#### wall" in report and "| qp | 0.25 |" in report and "refused" in report
 
 
+def test_studies_write_what_they_ran(ran):
+    """The short runs of the studies hold what their flags asked: one sampling cell with its stability verdict and
+    boundary, both unknown-surface modes at the tilt, the friction split, one claim row, the campaign's dry-run
+    job counts, the legged runs' null torque jump (no contact change in 0.6 s) with its warning."""
+    s = strict_json((ran["good_sampling"].folder / "s/sampling.json").read_text())
+    (cell,) = s["maps"]["0.5:20"]["period_delay"]["qp"]
+    assert cell["cell"]["period_ms"] == 10.0 and isinstance(cell["stability"]["stable"], bool)
+    assert s["boundary"]["0.5:20"]["qp"]["cells"] == 1
+    u = strict_json((ran["good_unknown_surface"].folder / "u.json").read_text())["controllers"]["qp"]["10"]
+    assert set(u) == {"belief", "estimate"} and "estimate_error_deg" in u["estimate"]
+    f = strict_json((ran["good_friction"].folder / "f/friction.json").read_text())
+    assert set(f["split"]) == {"khatib"} and set(f["tables"]["friction"]) == {"qp", "khatib_friction"}
+    (row,) = strict_json((ran["good_claims"].folder / "c/claims.json").read_text())
+    assert {"claim", "section", "settled_by", "verdict", "evidence", "numbers"} == set(row)
+    assert "120 jobs, 120 to run" in ran["good_campaign"].stdout
+    for name, rel in (("quadruped", "q.json"), ("humanoid", "h/humanoid.json")):
+        data = strict_json((ran[f"good_{name}"].folder / rel).read_text())["qp"]
+        assert data["fell"] is False and data["torque_jump_Nm"] is None
+        assert "torque_jump_Nm and torque_jump_rel are undefined: the run (0.6 s) ends before the contact change" \
+            in ran[f"good_{name}"].stderr
+
+
 @pytest.mark.parametrize("name", list(SCRIPTS))
 def test_help_shows_every_flag_with_a_default(name, tmp_path, capsys, monkeypatch):
     r = _run_in_process("help", Case(name, ("--help",)), tmp_path, capsys, monkeypatch)
@@ -392,6 +499,10 @@ def test_help_shows_every_flag_with_a_default(name, tmp_path, capsys, monkeypatc
 def test_screenshots_without_chromium_creates_no_folder(ran):
     r = ran["screenshots_without_chromium"]
     assert not (r.folder / "img").exists()
+
+
+def test_bad_claims_creates_no_folder(ran):
+    assert not (ran["claims_unknown_claim"].folder / "new").exists()
 
 
 def test_committed_results_and_pictures_are_untouched(ran):

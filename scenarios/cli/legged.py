@@ -55,12 +55,26 @@ def main(scenario: LeggedScenario, doc: str | None = None, argv=None) -> dict:
     title = (f"{scenario.name} ({scenario.robot_name}): {args.duration:g} s, push {args.push_force:g} N x "
              f"{args.push_duration:g} s = {impulse:g} N s (metrics after {scenario.settle} s unless whole-run)")
     report_results(args, title, results, logs, COLUMNS, describe=_describe,
-                   why=lambda path: settle_reason(args.duration, scenario.settle) if path[0] in short else None)
+                   why=lambda path: _why_undefined(path, results, short, args.duration, scenario.settle))
     if args.plot and logs:
         plot_legged(scenario, logs, args.plot)
         progress(f"wrote {args.plot}")
     hold_views(watchers)
     return results
+
+
+def _why_undefined(path: tuple, results: dict, short: set[str], duration: float, settle: float) -> str | None:
+    """Why the metric at ``path`` is undefined: a run no longer than the settle, or a torque jump through contact
+    changes the run ends before (None: the default reason)."""
+    if path[0] in short:
+        return settle_reason(duration, settle)
+    if str(path[-1]) in ("torque_jump_Nm", "torque_jump_rel"):  # NaN: no tick in a contact change's window
+        changes = results[path[0]].get("contact_changes") or []
+        if len(path) > 2 and path[1] == "contact_changes":  # that change; else the run's largest: its first change
+            changes = [changes[path[2]]]
+        if changes and duration <= min(c["start_s"] for c in changes):
+            return f"the run ({duration:g} s) ends before the contact change"
+    return None
 
 
 def _describe(name: str, r: dict) -> str:
