@@ -71,7 +71,30 @@ def add_cases(p: argparse.ArgumentParser, known: Iterable[str], default: str = "
                         f"{f' ({all_means})' if all_means else ''} (default: %(default)s)")
 
 
-def add_solvers(p: argparse.ArgumentParser, default: str = "all") -> None:
+#: a back end the controller takes by name beside wbc.solvers.backend_names(): eiquadprog-fast of the compiled
+#: module (``QPController(solver="eiquadprog")``, either path); named explicitly, never part of 'all'
+EXTRA_SOLVERS = ("eiquadprog",)
+
+
+def controller_solver_list(text: str) -> list[str]:
+    """``type=`` for 'all' (wbc.solvers.backend_names()) or a comma-separated list of those and ``EXTRA_SOLVERS``."""
+    if text.strip() == "all":
+        return solver_list(text)
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    extra = [n for n in names if n in EXTRA_SOLVERS]
+    rest = [n for n in names if n not in EXTRA_SOLVERS]
+    chosen = solver_list(",".join(rest)) if rest or not extra else []
+    return list(dict.fromkeys(n for n in names if n in extra or n in chosen))
+
+
+def add_solvers(p: argparse.ArgumentParser, default: str = "all", controller: bool = False) -> None:
+    """``--solvers``; ``controller``: the names go to ``QPController(solver=...)``, which also takes
+    ``EXTRA_SOLVERS``."""
+    if controller:
+        p.add_argument("--solvers", type=controller_solver_list, default=default, metavar="NAMES",
+                       help="comma-separated QP back ends among wbc.solvers.backend_names() and eiquadprog (the "
+                            "compiled module's, named explicitly), or 'all' (backend_names(); default: %(default)s)")
+        return
     p.add_argument("--solvers", type=solver_list, default=default, metavar="NAMES",
                    help="comma-separated QP back ends among wbc.solvers.backend_names(), or 'all' (default: %(default)s)")
 

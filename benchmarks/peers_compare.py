@@ -272,7 +272,7 @@ def parser() -> argparse.ArgumentParser:
     add_warmup(p)
     add_paths(p)
     add_formulations(p)
-    add_solvers(p, default="proxsuite")
+    add_solvers(p, default="proxsuite", controller=True)
     p.add_argument("--check-ticks", type=nonnegative_int, default=300, metavar="N",
                    help="ticks of the equal-problem check, >= 0 (0: no check; default: %(default)s)")
     p.add_argument("--peers-dir", default=str(ROOT / "out" / "peers"), metavar="DIR",

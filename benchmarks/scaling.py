@@ -146,7 +146,7 @@ def parser() -> argparse.ArgumentParser:
     add_ticks(p, 1000)
     p.add_argument("--series", type=name_list(SERIES, "series"), default="all", metavar="NAMES",
                    help="comma-separated series among dof, contacts, facets, or 'all' (default: %(default)s)")
-    add_solvers(p, default="proxsuite")
+    add_solvers(p, default="proxsuite", controller=True)
     add_formulations(p)
     add_paths(p)
     add_rounds(p, 3, "chunks the timed ticks are split into, alternating between configurations")

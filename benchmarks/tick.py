@@ -208,7 +208,7 @@ def parser() -> argparse.ArgumentParser:
     p = script_parser(__doc__)
     add_ticks(p, 5000)
     add_cases(p, CASES)
-    add_solvers(p)
+    add_solvers(p, controller=True)
     add_formulations(p)
     add_paths(p)
     add_rounds(p, 5, "chunks the timed ticks are split into, alternating between configurations")

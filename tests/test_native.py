@@ -475,3 +475,205 @@ def test_proxsuite_settings_are_the_python_solvers(panda, rng):
         a, b = py.compute(q, v), nat.compute(q, v)
         assert b.status == status, b.message
         assert_same(a, b)
+
+
+# ------------------------------------------------------------------------------------------------ the tick's own checks
+
+def test_state_checks_made_by_the_tick_match_the_python_ones(panda):
+    """On the compiled path the tick checks q and v (and keeps the last finite q) itself: every non-finite or
+    unusual input gives the status, message and safe torque of the Python path, in sequence (the safe torque
+    compensates gravity at the last finite q either path saw)."""
+    py, nat = pair(panda, panda_everything(panda))
+    q0, v0 = panda.q0.copy(), np.zeros(panda.nv)
+    q1 = q0 + 0.1
+
+    def with_nan(x, i, value=np.nan):
+        x = x.copy()
+        x[i] = value
+        return x
+
+    good = {"c": np.array([0.1, 0.2, 10.0])}
+    cases = [
+        (q1, v0, 0.0, good),                        # a good tick at q1 ...
+        (with_nan(q0, 2), v0, 0.001, good),         # ... then NaN in q: the safe torque at q1
+        (with_nan(q0, 0, np.inf), v0, 0.002, None),
+        (q0, with_nan(v0, 3), 0.003, good),         # v not finite: q0 becomes the last finite q
+        (q1, with_nan(v0, 1, -np.inf), 0.004, None),
+        (q1, v0, float("nan"), good),                # t not finite
+        (q0, v0, float("inf"), None),
+        (q1, v0, 0.005, {"c": np.array([np.nan, 0.0, 1.0])}),   # measurements ignored, tick solved
+        (q1, v0, 0.006, {"c": np.array([0.0, np.inf, 1.0])}),
+        (q1, v0, 0.007, {"c": [1.0, 2.0]}),
+        (q1, v0, 0.008, {"c": "force"}),
+        (q1, v0, 0.009, {"elsewhere": np.array([0.0, 0.0, 1.0]), "c": np.array([0.0, 0.0, 5.0])}),
+        (q1[::-1].copy()[::-1], v0, 0.010, good),    # a reversed view: not contiguous
+        (q1.astype(np.float32), v0, 0.011, good),   # float32: converted
+        (list(q1), list(v0), 0.012, good),           # lists
+        (q1[:-1], v0, 0.013, good),                  # wrong size
+        (q1, v0, np.float64(0.014), good),
+        (q1, v0, 0, good),
+    ]
+    for k, (q, v, t, m) in enumerate(cases):
+        a, b = py.compute(q, v, t, m), nat.compute(q, v, t, m)
+        assert a.status == b.status, (k, a.message, b.message)
+        assert a.message == b.message, k
+        np.testing.assert_allclose(b.tau, a.tau, rtol=RTOL, atol=ATOL, err_msg=f"case {k}")
+        if b.ok:
+            assert {"update", "assembly", "solve", "inputs", "native_call", "total"} <= set(b.timings), k
+    assert_same(py.compute(q1, v0, 0.02, good), nat.compute(q1, v0, 0.02, good))  # and back
+
+
+def test_bad_time_type_and_raising_reference_match(panda):
+    """A t that is not a number, and a reference that raises: INTERNAL_ERROR on both paths, same message, the
+    safe torque at the current q (both paths keep it before the exception)."""
+    def make():
+        def reference(t):
+            if t > 0.5:
+                raise RuntimeError("no reference after 0.5 s")
+            return panda_pose(panda).translation, np.zeros(3), np.zeros(3)
+        return regularised([FramePositionTask(panda.tool_frame, reference), PostureTask(panda.q0)])
+
+    py, nat = pair(panda, make)
+    q, v = panda.q0 + 0.2, np.zeros(panda.nv)
+    assert_same(py.compute(panda.q0, v, 0.0), nat.compute(panda.q0, v, 0.0))
+    for t in (None, "soon", 1.0):
+        a, b = py.compute(q, v, t), nat.compute(q, v, t)
+        assert b.status == Status.INTERNAL_ERROR, b.message
+        assert a.message == b.message
+        np.testing.assert_allclose(b.tau, a.tau, rtol=RTOL, atol=ATOL)
+    nan_q = q.copy()
+    nan_q[0] = np.nan
+    a, b = py.compute(nan_q, v, 1.0), nat.compute(nan_q, v, 1.0)  # the state is checked before any reference
+    assert a.status == b.status == Status.NONFINITE_STATE
+    np.testing.assert_allclose(b.tau, a.tau, rtol=RTOL, atol=ATOL)
+
+
+def test_no_numpy_warning_escapes_the_native_tick(panda):
+    """A reference computing inf and NaN with numpy (1/0, 0/0) inside the tick: no warning escapes, the tick
+    reports NONFINITE_REFERENCE on both paths."""
+    import warnings
+
+    def make():
+        def reference(t):
+            scale = np.float64(1.0) / np.float64(t - 0.01)  # t = 0.01 s: division by zero in numpy, then 0 * inf
+            return panda_pose(panda).translation * (1.0 + np.float64(0.0) * scale), np.zeros(3), np.zeros(3)
+        return regularised([FramePositionTask(panda.tool_frame, reference)])
+
+    py, nat = pair(panda, make)
+    before = np.geterr()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a, b = py.compute(panda.q0, np.zeros(panda.nv), 0.01), nat.compute(panda.q0, np.zeros(panda.nv), 0.01)
+    assert b.status == Status.NONFINITE_REFERENCE
+    assert_same(a, b)
+    assert np.geterr() == before  # and numpy's error state is what it was
+
+
+def test_scalar_parameters_written_when_they_change(panda, rng):
+    """The per-tick scalars are written only when the object changes: a new float (also -0.0 after 0.0), a
+    numpy float, a 0-d array changed in place (written every tick) are all seen on the same tick."""
+    py, nat = pair(panda, panda_everything(panda, "pyramid4"), True)
+    q, v = random_state(panda, rng)
+    measured = {"c": np.array([0.0, 0.0, 9.0])}
+    bound = np.array(11.0)
+    changes = [
+        lambda c: None,
+        lambda c: setattr(c.contacts[0], "f_min", np.float64(12.0)),
+        lambda c: setattr(c.contacts[0], "f_min", bound.copy()),
+        lambda c: c.contacts[0].f_min.__setitem__((), 13.0),  # in place
+        lambda c: setattr(c.contacts[0], "f_min", 1),
+        lambda c: setattr(c.tasks[3], "ki", 0.0),
+        lambda c: setattr(c.tasks[3], "ki", -0.0),
+        lambda c: setattr(c.tasks[2], "weight", np.float64(0.25)),
+        lambda c: setattr(c.tasks[2], "weight", float("nan")),
+        lambda c: setattr(c.tasks[2], "weight", 0.5),
+    ]
+    for k, change in enumerate(changes):
+        change(py)
+        change(nat)
+        assert_same(py.compute(q, v, 0.001 * k, measured), nat.compute(q, v, 0.001 * k, measured), f"change {k}")
+
+
+@pytest.mark.parametrize("eliminate", [False, True], ids=["tau_kept", "tau_eliminated"])
+def test_native_conditioning_ratio_is_the_python_one(panda, eliminate, rng):
+    """The conditioning ratio the compiled tick computes (its check every ``singularity_check_period`` ticks) is
+    ``QPController.conditioning``'s, on random states, with and without the contact active, and at the
+    stretched-out singular pose."""
+    _, nat = pair(panda, panda_everything(panda, "pyramid4"), eliminate)
+    states = [random_state(panda, rng) for _ in range(6)] + [(np.zeros(panda.nq), np.zeros(panda.nv))]
+    for k, (q, v) in enumerate(states):
+        nat.contacts[0].active = k % 3 != 2
+        nat.compute(q, v, 0.001 * k, {"c": np.array([0.0, 0.0, 9.0])})
+        ratio = nat._native.conditioning(nat.primary_weight_ratio, nat.STRUCTURAL_RANK)
+        assert ratio == pytest.approx(nat.conditioning().ratio, rel=1e-9, abs=1e-12), k
+
+
+def test_reference_values_of_every_form_are_written_as_numpy_would(panda, rng):
+    """The compiled tick reads the references itself, copying a C-contiguous float64 array of the right shape
+    and leaving any other value to numpy's assignment: lists, a list instead of a tuple, float32, a strided
+    view, a scalar broadcast, too few parts and a flattened rotation (INTERNAL_ERROR on both paths), a
+    ConstantReference replaced at run time."""
+    from wbc.reference import ConstantReference
+
+    p0 = panda_pose(panda).translation.copy()
+    R0 = panda_pose(panda).rotation.copy()
+    table = np.repeat(p0[None, :], 3, axis=0).T.copy()  # columns: a strided view of each
+    forms = [
+        lambda t: (p0 + 0.01, np.zeros(3), np.zeros(3)),
+        lambda t: [list(p0 - 0.01), [0.0, 0.1, 0.0], np.zeros(3)],
+        lambda t: (p0.astype(np.float32), np.zeros(3, dtype=np.float32), np.zeros(3)),
+        lambda t: (table[:, 1], table[:, 2] * 0.0, np.zeros(3)),
+        lambda t: (p0, 0.05, 0.0),
+        lambda t: (p0, np.zeros(3)),  # too short: "not enough values to unpack" on both paths
+        ConstantReference((p0 + 0.02, np.zeros(3), np.zeros(3))),
+        ConstantReference((p0 - 0.02, np.zeros(3), np.zeros(3))),
+    ]
+    orientations = [
+        lambda t: (R0, np.zeros(3), np.zeros(3)),
+        lambda t: (np.asfortranarray(R0), np.zeros(3), np.zeros(3)),
+        lambda t: (R0.ravel(), np.zeros(3), np.zeros(3)),  # (9,) into (3, 3): numpy refuses
+    ]
+
+    def make():
+        return regularised([FrameTask(panda.tool_frame, p0, R0), PostureTask(panda.q0)])
+
+    py, nat = pair(panda, make)
+    q, v = random_state(panda, rng)
+    settings = [("position", form) for form in forms] + [("orientation", form) for form in orientations]
+    for k, (attr, form) in enumerate(settings):
+        for ctrl in (py, nat):
+            setattr(ctrl.tasks[0], attr, form)
+        a, b = py.compute(q, v, 0.001 * k), nat.compute(q, v, 0.001 * k)
+        if a.status == Status.INTERNAL_ERROR:  # the Python path's own error: the native one raises too
+            assert b.status == Status.INTERNAL_ERROR, (k, b.message)
+            np.testing.assert_allclose(b.tau, a.tau, rtol=RTOL, atol=ATOL)
+            if "unpack" in a.message:
+                assert a.message == b.message
+        else:
+            assert_same(a, b, f"{attr} form {k}")
+    assert py.compute(q, v, 0.1).status == Status.INTERNAL_ERROR  # the refused rotation stays refused
+
+
+def test_a_controller_in_a_reference_cycle_is_freed(panda):
+    """The compiled tick holds the pieces it reads; a reference that holds its own controller makes a cycle
+    through the tick, which the garbage collector frees (the tick shows it what it holds)."""
+    import gc
+    import weakref
+
+    p0 = panda_pose(panda).translation.copy()
+
+    class Reference:
+        controller = None
+
+        def __call__(self, t):
+            return p0, np.zeros(3), np.zeros(3)
+
+    reference = Reference()
+    tasks, contacts, constraints = regularised([FramePositionTask(panda.tool_frame, reference), PostureTask(panda.q0)])
+    ctrl = QPController(panda, tasks, contacts, constraints, path="native")
+    reference.controller = ctrl  # ctrl -> tick -> task -> reference -> ctrl
+    assert ctrl.compute(panda.q0, np.zeros(panda.nv), 0.0).ok
+    alive = weakref.ref(ctrl._native)
+    del ctrl, tasks, contacts, constraints, reference
+    gc.collect()
+    assert alive() is None

@@ -30,6 +30,40 @@ from wbc.state import has_free_flyer
 SAFE_DAMPING = 2.0  # N m s / rad, the damping of the safe torque
 
 
+class _IgnoreFloatErrors:
+    """``np.errstate(all="ignore")`` for one tick at a tenth of its cost: numpy 2 keeps its floating-point error
+    state in a context variable, which this sets to an "ignore everything" state made once (made again when the
+    state around it changes, e.g. after ``np.seterr`` or ``np.setbufsize``) and resets on exit."""
+
+    __slots__ = ("_token",)
+    _cache: tuple = (None, None)  # (the state around, the "ignore" state made from it)
+
+    def __enter__(self) -> None:
+        around = _ERR_STATE.get()
+        cached, ignore = _IgnoreFloatErrors._cache
+        if around is not cached:
+            ignore = _make_err_state(all="ignore")
+            _IgnoreFloatErrors._cache = (around, ignore)
+        self._token = _ERR_STATE.set(ignore)
+
+    def __exit__(self, *exc) -> bool:
+        _ERR_STATE.reset(self._token)
+        return False
+
+
+try:  # numpy's own error state (numpy >= 2), else np.errstate itself
+    from numpy._core._ufunc_config import _extobj_contextvar as _ERR_STATE, _make_extobj as _make_err_state
+
+    with _IgnoreFloatErrors():
+        if np.geterr() != {"divide": "ignore", "over": "ignore", "under": "ignore", "invalid": "ignore"}:
+            raise ImportError("numpy's error state is not where it was")
+    ignore_float_errors = _IgnoreFloatErrors
+except (ImportError, AttributeError, TypeError):
+    def ignore_float_errors() -> np.errstate:
+        """``np.errstate(all="ignore")``."""
+        return np.errstate(all="ignore")
+
+
 class Status(str, enum.Enum):
     """Why a tick's torque is what it is."""
 
@@ -107,7 +141,7 @@ class Controller(ABC):
         measured force on the robot (3-vector, WORLD frame, N).  Never raises."""
         start = time.perf_counter()
         try:
-            with np.errstate(all="ignore"):  # a tick prints nothing: non-finite input is reported by status
+            with ignore_float_errors():  # a tick prints nothing: non-finite input is reported by status
                 result = self._checked(q, v, t, measured_forces)
         except Exception as exc:  # the loop must survive anything: report it, return the safe torque
             result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
@@ -160,14 +194,17 @@ class Controller(ABC):
     @staticmethod
     def clean_measurements(measured: Mapping[str, np.ndarray]) -> tuple[dict, Status, str]:
         """Keep the finite 3-vector measurements; report any other as NONFINITE_MEASUREMENT (ignored)."""
+        if not measured:
+            return {}, Status.OK, ""
         status, message, clean = Status.OK, "", {}
-        for key, value in (measured or {}).items():
+        for key, value in measured.items():
             try:
                 arr = np.asarray(value, dtype=float)
             except (TypeError, ValueError):
                 arr = None
             if arr is not None and arr.shape == (3,):
-                s = float(arr[0] + arr[1] + arr[2])
+                a, b, c = arr.tolist()
+                s = a + b + c
                 if s - s == 0.0:
                     clean[key] = arr
                     continue

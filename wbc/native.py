@@ -2,12 +2,18 @@
 
 The Python formulation (``wbc.formulation``, ``tasks/``) stays the readable reference and the path for
 pieces a user writes in Python.  For the built-in vocabulary the same QP, row for row, is built and solved
-in C++: per tick Python only evaluates what is Python's (the task references, callables of t; the task
-weights, which may change at run time; the contacts' ``active`` flags; the measured forces), writes those
-numbers into one preallocated buffer, and makes **one** call that runs the pinocchio pass, the assembly,
-the solve and the read-out, writing x = [q̈; τ; λ] into another preallocated buffer (no copies: the C++
-side holds views of these numpy arrays between ticks).  It also writes M, h and J_f into the Python
-formulation's own arrays, so that ``formulation.dynamics_residual`` holds on either path.
+in C++: per tick only what is Python's is evaluated in Python (the task references, callables of t; the
+task weights, which may change at run time; the contacts' ``active`` flags; the measured forces), those
+numbers go into one preallocated buffer, and **one** call runs the pinocchio pass, the assembly, the solve
+and the read-out, writing x = [q̈; τ; λ] into another preallocated buffer (no copies: the C++ side holds
+views of these numpy arrays between ticks).  That call also reads the numbers (``InputWriter`` in
+native/src/module.cpp), from lists of sources this module builds once per controller (``NativeQP``): it
+runs the Python statements its comments name (``float(task.weight)``, ``ref(t)``, ``view[:] = value``, ...)
+with their exceptions, copying a value itself only when it is a C-contiguous float64 array of the view's
+shape and leaving every other assignment to numpy; then it checks that q, v and t are finite (else it runs
+nothing: ``NONFINITE_STATE``) and keeps q as the last finite configuration (``q_last``).  It also writes M,
+h and J_f into the Python formulation's own arrays, so that ``formulation.dynamics_residual`` holds on
+either path, and the tick's timings into ``info``.
 
 Which pieces have a native counterpart: the classes of ``tasks/`` listed in ``EXPORTERS``, matched by
 their exact class (module and name: a user's subclass runs in Python).  Each exporter reads the bound
@@ -24,7 +30,8 @@ inputs]; the state buffer holds the pieces' internal state (a ``ContactForceTask
 becomes a view of it, so that its ``reset`` and reads see the C++ numbers).
 
 Status codes of a tick (``TickStatus`` in native/src/tick.hpp): ``OK``, ``INVALID_WEIGHT``,
-``NONFINITE_REFERENCE``, ``SOLVER_FAILED`` (after the solver's own cold retry), ``NONFINITE_SOLUTION``.
+``NONFINITE_REFERENCE``, ``SOLVER_FAILED`` (after the solver's own cold retry), ``NONFINITE_SOLUTION``,
+``NONFINITE_STATE`` (q, v or t holds a NaN or an inf: nothing run; the Python checks then say which).
 ``wbc.qp_controller`` maps them to ``wbc.Status`` and, on the rare failing tick, copies the native rows
 into the Python formulation (``export``) and runs its Python fallbacks on them.
 
@@ -37,7 +44,15 @@ The default stays proxsuite, from these measurements: eiquadprog solves the Pand
 iterations), but run as the back end of the whole test suite it turned a feasible tick with linearly
 dependent equality rows into a failure (it refuses redundant equalities; the fallback then relaxed it),
 and its ε costs accuracy (2e-8 N m off the gravity torques of a posture-only Panda at rest, where proxsuite
-is exact to 1e-15).  Ask for it by name where the problem is known to be well posed.
+is exact to 1e-15).  Ask for it by name where the problem is known to be well posed.  With the per-tick
+Python cut down (the checks and input reading in C++), the whole native tick on the Panda with a contact
+costs, p50 under a load average of about 3 on the 2-core machine (benchmarks/tick.py, 2,000 ticks):
+τ kept + proxsuite (the defaults) 33.5 µs, τ eliminated + proxsuite 29.6, τ kept + eiquadprog 26.1,
+τ eliminated + eiquadprog 23.3 (free: 25.8, 22.2, 20.4, 17.9); the same session's TSID ran its tick of
+the same problem in 31.0 µs (benchmarks/peers_compare.py).  τ eliminated + eiquadprog is the fast
+configuration, ahead of TSID; the defaults stay (proxsuite, τ kept): eiquadprog as a default would need a
+fallback for the redundant equalities it refuses and costs 1e-9 to 2e-8 N m of accuracy, and either
+change moves every recorded result; name them where the speed matters.
 
 The extension is compiled against exact releases of libpinocchio, proxsuite, eiquadprog and cmeel-boost
 (pyproject.toml); their shared libraries carry no version, so it is loaded only when the installed releases
@@ -49,7 +64,6 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from importlib import metadata
-from operator import attrgetter
 from typing import Callable, Mapping
 
 import numpy as np
@@ -93,7 +107,7 @@ if not UNAVAILABLE:
 AVAILABLE = _native is not None
 
 # the status codes of NativeTick.tick (native/src/tick.hpp)
-OK, INVALID_WEIGHT, NONFINITE_REFERENCE, SOLVER_FAILED, NONFINITE_SOLUTION = range(5)
+OK, INVALID_WEIGHT, NONFINITE_REFERENCE, SOLVER_FAILED, NONFINITE_SOLUTION, NONFINITE_STATE = range(6)
 
 #: the back ends the native tick runs (module docstring: why proxsuite stays the default)
 SOLVERS = ("proxsuite", "eiquadprog")
@@ -103,21 +117,38 @@ class NotNative(Exception):
     """A piece (or a setting) that the native tick does not cover; the message says why."""
 
 
-Write = Callable[[float, Mapping[str, np.ndarray]], None]
+@dataclass(frozen=True)
+class ReferenceInput:
+    """Each tick: ``ref = piece.<attr>``; unless it is the ``ConstantReference`` last written, ``value = ref(t)``
+    goes into ``views`` (one view: ``views[0][:] = value``; more: ``p, v, a = value`` and each part into its
+    view, ``_assign_parts``)."""
+
+    attr: str
+    views: tuple[np.ndarray, ...]
+
+
+@dataclass(frozen=True)
+class MeasuredInput:
+    """Each tick: ``m = measured.get(contact)``; ``flag[0] = 0.0`` if m is None, else ``force[:] = m`` (a WORLD
+    force, N) and ``flag[0] = 1.0``."""
+
+    contact: str
+    force: np.ndarray
+    flag: np.ndarray
 
 
 @dataclass
 class Exported:
     """One piece as the native tick takes it: its parameters; ``live``, the numeric attributes the Python
     piece reads anew each tick (name, 0 for a float or the size of an array), written first in its input
-    block; then how many more numbers it reads per tick (``writer(view)`` returns the function
-    ``write(t, measured)`` that fills ``view``, the rest of its block; views into it are made once) and the
-    size of its state (``attach_state(view)``)."""
+    block; then how many more numbers it reads per tick (``inputs(view)`` returns what fills ``view``, the
+    rest of its block: ``ReferenceInput`` and ``MeasuredInput`` items, views into it) and the size of its
+    state (``attach_state(view)``)."""
 
     params: dict
     live: tuple[tuple[str, int], ...] = ()
     n_inputs: int = 0
-    writer: Callable[[np.ndarray], Write] | None = None
+    inputs: Callable[[np.ndarray], list] | None = None
     n_states: int = 0
     attach_state: Callable[[np.ndarray], None] | None = None
 
@@ -144,26 +175,21 @@ def _surface(contact) -> tuple[bool, np.ndarray, np.ndarray]:
 # ------------------------------------------------------------------------------------------------ exporters
 # One per class of tasks/, each the Python half of the C++ file of the same name in native/src/tasks/.
 
-class _Reference:
-    """Writes a piece's reference (the attribute ``attr`` of ``piece``, a callable of t) into buffer views each
-    tick, or only once while it is the same ``ConstantReference`` (a reference replaced at run time is seen)."""
-
-    __slots__ = ("piece", "attr", "views", "written")
-
-    def __init__(self, piece, attr: str, views: tuple):
-        self.piece, self.attr, self.views, self.written = piece, attr, views, None
-
-    def __call__(self, t: float) -> None:
-        ref = getattr(self.piece, self.attr)
-        if ref is self.written:
-            return
-        value = ref(t)
-        if len(self.views) == 1:
-            self.views[0][:] = value
-        else:
-            for view, part in zip(self.views, value):
-                view[:] = part
-        self.written = ref if isinstance(ref, ConstantReference) else None
+def _assign_parts(views: tuple[np.ndarray, ...], value) -> None:
+    """A reference's value that is not a tuple of ``len(views)`` parts, into its views, unpacked as the Python
+    pieces unpack it (``p_ref, v_ref, a_ref = ref(t)``: the same ValueError when the count differs)."""
+    if len(views) == 3:
+        a, b, c = value
+        parts = (a, b, c)
+    elif len(views) == 2:
+        a, b = value
+        parts = (a, b)
+    else:
+        parts = tuple(value)
+        if len(parts) != len(views):
+            raise ValueError(f"a reference returned {len(parts)} parts, expected {len(views)}")
+    for view, part in zip(views, parts):
+        view[:] = part
 
 
 def _frame_task(task, f: QPFormulation) -> Exported:
@@ -173,23 +199,14 @@ def _frame_task(task, f: QPFormulation) -> Exported:
     params = dict(frame=task.frame, rows=task.rows, axes=task.axes, has_position=float(has_p),
                   has_orientation=float(has_o))
 
-    def writer(buf: np.ndarray) -> Write:
-        p_ref, v_ref, a_ref = buf[0:3], buf[3:6], buf[6:9]
-        i = 9 if has_p else 0
-        R_ref, w_ref, dw_ref = (buf[i:i + 9].reshape(3, 3), buf[i + 9:i + 12], buf[i + 12:i + 15]) if has_o else (None,) * 3
+    def inputs(buf: np.ndarray) -> list:
+        out = [ReferenceInput("position", (buf[0:3], buf[3:6], buf[6:9]))] if has_p else []
+        if has_o:
+            i = 9 if has_p else 0
+            out.append(ReferenceInput("orientation", (buf[i:i + 9].reshape(3, 3), buf[i + 9:i + 12], buf[i + 12:i + 15])))
+        return out
 
-        position = _Reference(task, "position", (p_ref, v_ref, a_ref)) if has_p else None
-        orientation = _Reference(task, "orientation", (R_ref, w_ref, dw_ref)) if has_o else None
-
-        def write(t: float, measured) -> None:
-            if position is not None:
-                position(t)
-            if orientation is not None:
-                orientation(t)
-
-        return write
-
-    return Exported(params, (("kp", 6), ("kd", 6)), 9 * has_p + 15 * has_o, writer)
+    return Exported(params, (("kp", 6), ("kd", 6)), 9 * has_p + 15 * has_o, inputs)
 
 
 def _posture_task(task, f: QPFormulation) -> Exported:
@@ -197,11 +214,10 @@ def _posture_task(task, f: QPFormulation) -> Exported:
     nq, nv = f.state.nq, f.state.nv
     params = dict(dofs=task.dofs)
 
-    def writer(buf: np.ndarray) -> Write:
-        reference = _Reference(task, "reference", (buf[:nq], buf[nq:nq + nv], buf[nq + nv:]))
-        return lambda t, measured: reference(t)
+    def inputs(buf: np.ndarray) -> list:
+        return [ReferenceInput("reference", (buf[:nq], buf[nq:nq + nv], buf[nq + nv:]))]
 
-    return Exported(params, (("kp", task.dim), ("kd", task.dim)), nq + 2 * nv, writer)
+    return Exported(params, (("kp", task.dim), ("kd", task.dim)), nq + 2 * nv, inputs)
 
 
 def _contact_force_task(task, f: QPFormulation) -> Exported:
@@ -209,26 +225,14 @@ def _contact_force_task(task, f: QPFormulation) -> Exported:
     dim, name = task.dim, task.contact.name
     params = dict(contact=name)
 
-    def writer(buf: np.ndarray) -> Write:
-        f_ref, f_meas, flag = buf[:dim], buf[dim:dim + 3], memoryview(buf)[dim + 3:]
-        reference = _Reference(task, "reference", (f_ref,))
-
-        def write(t: float, measured) -> None:
-            reference(t)
-            m = measured.get(name)
-            if m is None:
-                flag[0] = 0.0
-            else:
-                f_meas[:] = m
-                flag[0] = 1.0
-
-        return write
+    def inputs(buf: np.ndarray) -> list:
+        return [ReferenceInput("reference", (buf[:dim],)), MeasuredInput(name, buf[dim:dim + 3], buf[dim + 3:dim + 4])]
 
     def attach_state(view: np.ndarray) -> None:
         view[:] = task.integral
         task.integral = view  # the task's integral is now the numbers the C++ side integrates
 
-    return Exported(params, (("kp", 0), ("ki", 0), ("integral_limit", 0)), dim + 4, writer, dim, attach_state)
+    return Exported(params, (("kp", 0), ("ki", 0), ("integral_limit", 0)), dim + 4, inputs, dim, attach_state)
 
 
 def _regularization(task, f: QPFormulation) -> Exported:
@@ -251,20 +255,18 @@ def _point_contact(contact, f: QPFormulation) -> Exported:
 
 def _com_task(task, f: QPFormulation) -> Exported:
     """Inputs: c_ref, ċ_ref, c̈_ref (3 each, WORLD)."""
-    def writer(buf: np.ndarray) -> Write:
-        reference = _Reference(task, "reference", (buf[0:3], buf[3:6], buf[6:9]))
-        return lambda t, measured: reference(t)
+    def inputs(buf: np.ndarray) -> list:
+        return [ReferenceInput("reference", (buf[0:3], buf[3:6], buf[6:9]))]
 
-    return Exported(dict(rows=task.rows), (("kp", 3), ("kd", 3)), 9, writer)
+    return Exported(dict(rows=task.rows), (("kp", 3), ("kd", 3)), 9, inputs)
 
 
 def _centroidal_momentum_task(task, f: QPFormulation) -> Exported:
     """Inputs: h_ref, ḣ_ref (6 each)."""
-    def writer(buf: np.ndarray) -> Write:
-        reference = _Reference(task, "reference", (buf[0:6], buf[6:12]))
-        return lambda t, measured: reference(t)
+    def inputs(buf: np.ndarray) -> list:
+        return [ReferenceInput("reference", (buf[0:6], buf[6:12]))]
 
-    return Exported(dict(rows=task.rows), (("kd", 6),), 12, writer)
+    return Exported(dict(rows=task.rows), (("kd", 6),), 12, inputs)
 
 
 def _surface_contact(contact, f: QPFormulation) -> Exported:
@@ -280,7 +282,7 @@ def _surface_contact(contact, f: QPFormulation) -> Exported:
 def _ramped_contact(contact, f: QPFormulation) -> Exported:
     """The wrapped contact's parameters (prefixed "inner.") and inputs, then the bound f̄ the schedule set."""
     inner = _export(contact.contact, f)
-    if inner.writer or inner.n_inputs:
+    if inner.inputs or inner.n_inputs:
         raise NotNative(f"contact {contact.name!r}: its wrapped contact reads per-tick inputs")
     params = {f"inner.{k}": v for k, v in inner.params.items()}
     params.update(normal_selector=contact.normal_selector,
@@ -397,23 +399,25 @@ class NativeQP:
         self.inputs = np.zeros(offset)
         self.states = np.zeros(state_offset)
         self.x = np.zeros(f.nx)
-        self._scalars = memoryview(self.inputs)  # t, weights, active flags: a memoryview writes floats fastest
-        self._weight_slots = list(enumerate(f.tasks, start=1))
-        self._active_slots = list(enumerate(f.contacts, start=1 + n_t))
-        # (slot, piece, getter): written every tick; [view, piece, getter, the array last copied]: copied when replaced
-        self._live_scalars: list[tuple[int, object, Callable]] = []
-        self._live_arrays: list[list] = []
-        for piece, ex, o, _, _ in placed:
+        # the sources of the per-tick inputs (read in C++, module docstring), in the order they are read:
+        # (piece, attribute, slot, truth): slot = 1.0 if value else 0.0 when truth, else float(value)
+        scalars = [(task, "weight", i, False) for i, task in enumerate(f.tasks, start=1)]
+        scalars += [(contact, "active", i, True) for i, contact in enumerate(f.contacts, start=1 + n_t)]
+        arrays, references, measured = [], [], []  # (piece, attribute, view): copied when the array is replaced
+        for piece, ex, o, n_live, _ in placed:
             for name, size in ex.live:
-                get = attrgetter(name)
                 if size == 0:
-                    self._live_scalars.append((o, piece, get))
+                    scalars.append((piece, name, o, False))
                     o += 1
                 else:
-                    self._live_arrays.append([self.inputs[o:o + size], piece, get, None])
+                    arrays.append((piece, name, self.inputs[o:o + size]))
                     o += size
-        self._writes = [ex.writer(self.inputs[o + n_live:o + n_live + ex.n_inputs])
-                        for _, ex, o, n_live, _ in placed if ex.writer]
+            if ex.inputs:
+                for item in ex.inputs(self.inputs[o:o + ex.n_inputs]):
+                    if isinstance(item, ReferenceInput):
+                        references.append((piece, item.attr, item.views))
+                    else:
+                        measured.append((item.contact, item.force, item.flag))
         settings = {}
         if isinstance(solver, ProxsuiteSolver):
             settings = dict(eps_abs=float(solver.eps_abs), max_iter=int(solver.max_iter),
@@ -425,38 +429,40 @@ class NativeQP:
         for _, ex, _, _, so in placed:
             if ex.attach_state:
                 ex.attach_state(self.states[so:so + ex.n_states])
-        self._tick.bind_buffers(self.inputs, self.states, self.x, f.state.M, f.state.h, f.Jf)
+        self.q_last = np.zeros(f.state.nq)  # each finite q the tick ran at (the safe torque's configuration)
+        #: the last tick's update, assembly, solve (s), solver iterations, and the seconds spent writing its inputs
+        self.info = np.zeros(5)
+        self._tick.bind_buffers(self.inputs, self.states, self.x, f.state.M, f.state.h, f.Jf, self.q_last, self.info)
+        self._tick.bind_inputs(scalars, arrays, references, measured, ConstantReference, _assign_parts)
+        self._run = self._tick.run
         self.solver_name = self._tick.solver_name
-        self.input_time = 0.0  # seconds Python spent writing the last tick's inputs
+        self.call_time = 0.0  # seconds of the last tick's call into C++ (inputs included)
+
+    @property
+    def input_time(self) -> float:
+        """Seconds the last tick spent writing its inputs."""
+        return float(self.info[4])
 
     def tick(self, q: np.ndarray, v: np.ndarray, t: float, measured: Mapping[str, np.ndarray]) -> int:
-        """Write the tick's inputs and run it at (q [nq], v [nv], contiguous float64) and time t (s);
+        """Write the tick's inputs and run it at (q [nq], v [nv], contiguous float64) and a finite time t (s);
         ``measured`` maps contact names to finite WORLD forces (N).  Returns a status code (module docstring);
-        x is then in ``self.x``."""
+        x is then in ``self.x``, q in ``self.q_last`` (unless NONFINITE_STATE), the timings in ``self.info``.
+        The inputs are written before q and v are checked."""
         start = time.perf_counter()
-        scalars = self._scalars
-        scalars[0] = t
-        for i, task in self._weight_slots:
-            scalars[i] = float(task.weight)
-        for i, contact in self._active_slots:
-            scalars[i] = 1.0 if contact.active else 0.0
-        for i, piece, get in self._live_scalars:
-            scalars[i] = float(get(piece))
-        for slot in self._live_arrays:
-            value = slot[2](slot[1])
-            if value is not slot[3]:  # a new array (a mutation in place of the same array is not seen)
-                slot[0][:] = value
-                slot[3] = value
-        for write in self._writes:
-            write(t, measured)
-        self.input_time = time.perf_counter() - start
-        return self._tick.tick(q, v)
+        code = self._run(q, v, t, measured)
+        self.call_time = time.perf_counter() - start
+        return code
+
+    def conditioning(self, weight_ratio: float, structural_rank: float) -> float:
+        """ρ = σ_min/σ_max of the last tick's primary rows, computed in C++ exactly as
+        ``QPController.conditioning`` computes its ``ratio`` (dimensionless)."""
+        return self._tick.conditioning(weight_ratio, structural_rank)
 
     def timings(self) -> dict[str, float]:
-        """Seconds of the last tick: 'update' (pinocchio), 'assembly', 'solve' (inside C++) and 'inputs'
-        (Python writing the input buffer)."""
-        update, assembly, solve = self._tick.timings
-        return {"update": update, "assembly": assembly, "solve": solve, "inputs": self.input_time}
+        """Seconds of the last tick: 'update' (pinocchio), 'assembly', 'solve' and 'inputs' (reading the
+        pieces' numbers into the input buffer)."""
+        update, assembly, solve, _, inputs = self.info.tolist()
+        return {"update": update, "assembly": assembly, "solve": solve, "inputs": inputs}
 
     @property
     def iterations(self) -> int:

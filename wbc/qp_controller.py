@@ -22,6 +22,10 @@ primary tasks are missed.
 Two implementations of the same tick (``path``): the Python formulation, and the compiled tick of
 ``wbc.native`` for the built-in vocabulary (same QP row for row, one call into C++ per tick).  On the native
 path the rare failing tick copies the native rows into the Python formulation and runs the same fallbacks.
+With the usual inputs (q and v contiguous float64 arrays of the right sizes, a finite t) the native path
+also leaves the input checks of ``Controller._checked`` to the tick (it refuses a non-finite q or v, and the
+Python checks then run to say which, exactly as on the Python path), and its conditioning check computes ρ in
+C++, going through the Python ``conditioning`` only when ρ is below the tolerance (to name the rows).
 """
 
 from __future__ import annotations
@@ -40,6 +44,9 @@ from wbc.protocol import Constraint, Contact, Task, TickContext
 from wbc.relaxation import relaxation_candidates, relaxed_problem
 from wbc.solvers import DaqpSolver, QPSolver, SolveOutput, make_solver
 from wbc.state import has_free_flyer
+
+_FLOAT64 = np.dtype(np.float64)
+_CHECKED_STATUSES = (Status.OK, Status.NONFINITE_MEASUREMENT)  # a good tick's, before the conditioning check
 
 
 @dataclass(frozen=True)
@@ -124,6 +131,13 @@ class QPController(Controller):
         L = self.formulation.layout  # where the result's pieces sit in x
         self._read_out = (L.qdd, L.tau, [(c.name, L.force_slice(c.name)) for c in self.formulation.contacts])
         self._singularity_countdown, self._near_singularity = 0, False  # see singularity_check
+        # the compiled path's own input checks (_checked) and conditioning ratio (singularity_check), unless a
+        # subclass changes what they stand for
+        cls = type(self)
+        self._native_checks = (self._native is not None and cls._compute is QPController._compute
+                               and cls._compute_native is QPController._compute_native)
+        self._native_conditioning = self._native is not None and cls.conditioning is QPController.conditioning
+        self._state_shapes = ((self.nq,), (self.nv,))
 
     @property
     def contacts(self) -> list[Contact]:
@@ -200,6 +214,32 @@ class QPController(Controller):
         bad = [n for n, rows in f.task_rows.items() if not np.all(np.isfinite(f.b_task[rows]))]
         return self.safe_result(q, v, Status.NONFINITE_REFERENCE, f"non-finite target in {bad or 'contact rows'}")
 
+    def _checked(self, q, v, t, measured_forces) -> ControlResult:
+        """On the compiled path with the usual inputs (contiguous float64 arrays q [nq] and v [nv], a finite t
+        in s), the tick checks q and v itself and keeps the last finite q (``Controller._checked``'s checks,
+        made in C++); any other input, or a q or v the tick refuses, goes through ``Controller._checked``."""
+        n = self._native
+        if (not self._native_checks or type(q) is not np.ndarray or type(v) is not np.ndarray
+                or q.dtype is not _FLOAT64 or v.dtype is not _FLOAT64 or (q.shape, v.shape) != self._state_shapes
+                or not (q.flags.c_contiguous and v.flags.c_contiguous)):
+            return super()._checked(q, v, t, measured_forces)
+        time_s = float(t)
+        if time_s - time_s != 0.0:  # a NaN or an inf
+            return super()._checked(q, v, t, measured_forces)
+        try:
+            clean, status, message = self.clean_measurements(measured_forces)
+            code = n.tick(q, v, time_s, clean)  # the inputs are written before the tick checks q and v
+        except Exception:
+            if np.isfinite(q).all() and np.isfinite(v).all():  # Controller._checked would have raised it likewise
+                self._last_finite_q = q.copy()
+                raise
+            return super()._checked(q, v, t, measured_forces)  # it returns before computing anything
+        if code == native.NONFINITE_STATE:  # the Python checks say which, and keep the last finite q
+            return super()._checked(q, v, t, measured_forces)
+        self._last_finite_q = n.q_last  # the tick's copy of this (finite) q
+        # an OK tick's x is finite (checked in C++), so is its τ: Controller._checked's check of τ holds
+        return self._native_outcome(code, q, v, status, message)
+
     def _compute_native(self, q: np.ndarray, v: np.ndarray, t: float,
                         measured: Mapping[str, np.ndarray]) -> ControlResult:
         """The tick on the compiled path: one call into C++; its rare failures go through the Python fallbacks
@@ -208,30 +248,39 @@ class QPController(Controller):
         clean, status, message = self.clean_measurements(measured)
         if not (q.flags.c_contiguous and v.flags.c_contiguous):
             q, v = np.ascontiguousarray(q), np.ascontiguousarray(v)
-        start = time.perf_counter()
         code = n.tick(q, v, t, clean)
-        timings = n.timings()
-        timings["native_call"] = time.perf_counter() - start - timings["inputs"]
+        if code == native.NONFINITE_STATE:  # not reached: Controller._checked let only a finite state through
+            return self.safe_result(q, v, Status.NONFINITE_STATE, "q or v holds NaN or inf")
+        return self._native_outcome(code, q, v, status, message)
+
+    def _native_outcome(self, code: int, q: np.ndarray, v: np.ndarray, status: Status, message: str) -> ControlResult:
+        """The result of a native tick that ran (status code ``code``; ``status``, ``message``: what the measured
+        forces gave): the solution, or the Python fallbacks on the exported rows."""
+        n = self._native
+        update, assembly, solve, iterations, inputs = n.info.tolist()
+        timings = {"update": update, "assembly": assembly, "solve": solve, "inputs": inputs,
+                   "native_call": n.call_time - inputs}
         if code == native.OK:
             x = n.x.copy()
             self.last_x = x
-            return self._result(x, status, message, n.iterations, timings)
+            return self._result(x, status, message, int(iterations), timings)
         n.export()
         if code == native.INVALID_WEIGHT:
             return self._invalid_weights(q, v)
         if code == native.NONFINITE_REFERENCE:
             return self._nonfinite_reference(q, v)
         if code == native.SOLVER_FAILED:
-            failed = SolveOutput(None, False, n.solver_status, n.iterations, timings["solve"])
+            failed = SolveOutput(None, False, n.solver_status, n.iterations, solve)
             return self._relaxed(q, v, failed, timings)
         return self.safe_result(q, v, Status.NONFINITE_SOLUTION, f"{self.solver.name} returned NaN/inf")
 
     def _result(self, x: np.ndarray, status: Status, message: str, iterations: int, timings: dict) -> ControlResult:
-        if status in (Status.OK, Status.NONFINITE_MEASUREMENT):
+        if status in _CHECKED_STATUSES:
             status, message = self.singularity_check(x, status, message)
         qdd, tau, forces = self._read_out  # views of x, a fresh array each tick
-        return ControlResult(tau=x[tau], qdd=x[qdd], forces={name: x[sl] for name, sl in forces}, status=status,
-                             message=message, iterations=iterations, timings=timings, path=self.path)
+        # positional: tau, qdd, forces, status, message, iterations, timings, path (a keyword call costs more)
+        return ControlResult(x[tau], x[qdd], {name: x[sl] for name, sl in forces}, status, message, iterations, timings,
+                             self.path)
 
     def _relaxed(self, q: np.ndarray, v: np.ndarray, failed, timings: dict) -> ControlResult:
         """Steps 3 and 4 of the fallback chain (module docstring)."""
@@ -314,6 +363,11 @@ class QPController(Controller):
         if not self._near_singularity and self._singularity_countdown > 0:
             return status, message
         self._singularity_countdown = self.singularity_check_period
+        if self._native_conditioning:  # ρ in C++ (the same rows, the same ratio); the Python one to name the rows
+            ratio = self._native.conditioning(self.primary_weight_ratio, self.STRUCTURAL_RANK)
+            if ratio >= self.singularity_tolerance:
+                self._near_singularity = False
+                return status, message
         cond = self.conditioning()
         self._near_singularity = cond.ratio < self.singularity_tolerance
         if not self._near_singularity:

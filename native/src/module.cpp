@@ -6,6 +6,9 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cstring>
 #include <stdexcept>
 
 #include "tick.hpp"
@@ -82,27 +85,259 @@ nb::object to_numpy(const Eigen::VectorXd& v) {
   return nb::cast(nb::ndarray<nb::numpy, double>(data, {n}, owner));
 }
 
+/// Where one array input goes: a C-contiguous float64 view into the input buffer (``view``, for numpy's own
+/// assignment) and its data, shape and size.
+struct Target {
+  nb::object view;
+  double* data = nullptr;
+  std::vector<Py_ssize_t> shape;
+  size_t size = 0;
+
+  explicit Target(nb::handle v) : view(nb::borrow(v)) {
+    auto arr = nb::cast<Array>(v, false);  // never a converted copy: the view itself
+    data = arr.data();
+    size = arr.size();
+    for (size_t i = 0; i < arr.ndim(); ++i) shape.push_back(static_cast<Py_ssize_t>(arr.shape(i)));
+  }
+};
+
+/// The numbers Python's pieces give each tick, read in C++ from the pieces themselves (wbc/native.py builds
+/// the lists, ``NativeQP``), with the semantics of the Python statements in the comments: any exception they
+/// raise propagates unchanged, and every assignment that is not a plain copy (another dtype or shape, a
+/// non-contiguous array, a list) is numpy's own ``view[:] = value``.
+struct InputWriter {
+  struct Scalar {  // slot = float(piece.a.b) (``truth``: slot = 1.0 if piece.a else 0.0)
+    nb::object piece;
+    std::vector<nb::object> path;
+    double* slot;
+    bool truth;
+  };
+  struct LiveArray {  // value = piece.a; if value is not last: view[:] = value; last = value
+    nb::object piece;
+    std::vector<nb::object> path;
+    Target target;
+    nb::object last;
+  };
+  struct Reference {  // ref = piece.attr; unless ref is written: value = ref(t), written into the views
+                      // (more than one: p, v, a = value, each into its view)
+    nb::object piece, attr;
+    std::vector<Target> views;
+    nb::object views_tuple;
+    nb::object written;
+  };
+  struct Measured {  // m = measured.get(name): flag = 0.0 if m is None, else force[:] = m and flag = 1.0
+    nb::object name;
+    Target force;
+    double* flag;
+  };
+
+  double* buffer = nullptr;
+  std::vector<Scalar> scalars;
+  std::vector<LiveArray> arrays;
+  std::vector<Reference> references;
+  std::vector<Measured> measured;
+  nb::object constant_type;  // wbc.reference.ConstantReference: written once while it is the same object
+  nb::object assign_parts;   // Python's unpacking of a value that is not a tuple of the views' count
+  nb::object all;            // slice(None)
+
+  static std::vector<nb::object> attribute_path(const std::string& dotted) {
+    std::vector<nb::object> out;
+    size_t start = 0;
+    while (true) {
+      const size_t dot = dotted.find('.', start);
+      out.push_back(nb::str(dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start).c_str()));
+      if (dot == std::string::npos) break;
+      start = dot + 1;
+    }
+    return out;
+  }
+
+  static PyObject* get(PyObject* piece, const std::vector<nb::object>& path) {  // a new reference
+    PyObject* obj = piece;
+    Py_INCREF(obj);
+    for (const auto& name : path) {
+      PyObject* next = PyObject_GetAttr(obj, name.ptr());
+      Py_DECREF(obj);
+      if (!next) throw nb::python_error();
+      obj = next;
+    }
+    return obj;
+  }
+
+  /// target[:] = value: a copy when value exports a C-contiguous float64 buffer of the target's shape, else numpy.
+  void assign(const Target& target, PyObject* value) const {
+    if (PyObject_CheckBuffer(value)) {
+      Py_buffer b;
+      if (PyObject_GetBuffer(value, &b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
+        bool same = b.itemsize == 8 && b.format && std::strcmp(b.format, "d") == 0 &&
+                    b.ndim == static_cast<int>(target.shape.size());
+        for (int i = 0; same && i < b.ndim; ++i) same = b.shape[i] == target.shape[static_cast<size_t>(i)];
+        if (same) std::memmove(target.data, b.buf, target.size * sizeof(double));
+        PyBuffer_Release(&b);
+        if (same) return;
+      } else {
+        PyErr_Clear();
+      }
+    }
+    if (PyObject_SetItem(target.view.ptr(), all.ptr(), value) != 0) throw nb::python_error();
+  }
+
+  void write(double t, nb::handle measured_forces) {
+    buffer[0] = t;
+    for (const auto& s : scalars) {
+      PyObject* value = get(s.piece.ptr(), s.path);
+      if (s.truth) {
+        const int truth = PyObject_IsTrue(value);
+        Py_DECREF(value);
+        if (truth < 0) throw nb::python_error();
+        *s.slot = truth ? 1.0 : 0.0;
+      } else {
+        PyObject* number = PyNumber_Float(value);
+        Py_DECREF(value);
+        if (!number) throw nb::python_error();
+        *s.slot = PyFloat_AS_DOUBLE(number);
+        Py_DECREF(number);
+      }
+    }
+    for (auto& a : arrays) {
+      nb::object value = nb::steal(get(a.piece.ptr(), a.path));
+      if (value.ptr() != a.last.ptr()) {  // a new array (a mutation in place of the same array is not seen)
+        assign(a.target, value.ptr());
+        a.last = value;
+      }
+    }
+    nb::object time;
+    for (auto& r : references) {
+      nb::object ref = nb::steal(PyObject_GetAttr(r.piece.ptr(), r.attr.ptr()));
+      if (!ref.is_valid()) throw nb::python_error();
+      if (ref.ptr() == r.written.ptr()) continue;
+      if (!time.is_valid()) time = nb::float_(t);
+      nb::object value = nb::steal(PyObject_CallOneArg(ref.ptr(), time.ptr()));
+      if (!value.is_valid()) throw nb::python_error();
+      if (r.views.size() == 1) {
+        assign(r.views[0], value.ptr());
+      } else if (PyTuple_CheckExact(value.ptr()) && static_cast<size_t>(PyTuple_GET_SIZE(value.ptr())) == r.views.size()) {
+        for (size_t i = 0; i < r.views.size(); ++i)
+          assign(r.views[i], PyTuple_GET_ITEM(value.ptr(), static_cast<Py_ssize_t>(i)));
+      } else {  // unpacked as the Python pieces unpack it (a ValueError when the count differs)
+        assign_parts(r.views_tuple, value);
+      }
+      const int constant = PyObject_IsInstance(ref.ptr(), constant_type.ptr());
+      if (constant < 0) throw nb::python_error();
+      if (constant)
+        r.written = ref;
+      else
+        r.written = nb::none();
+    }
+    const bool exact_dict = PyDict_CheckExact(measured_forces.ptr());
+    for (const auto& m : measured) {
+      nb::object value;
+      if (exact_dict) {
+        PyObject* item = PyDict_GetItemWithError(measured_forces.ptr(), m.name.ptr());
+        if (!item && PyErr_Occurred()) throw nb::python_error();
+        value = nb::borrow(item ? item : Py_None);
+      } else {
+        value = measured_forces.attr("get")(m.name);
+      }
+      if (value.is_none()) {
+        *m.flag = 0.0;
+      } else {
+        assign(m.force, value.ptr());
+        *m.flag = 1.0;
+      }
+    }
+  }
+};
+
 /// The tick and the Python buffers it reads and writes (kept alive here).
 struct PyTick {
   std::unique_ptr<wbc::NativeTick> tick;
-  nb::object buffers[6];
+  nb::object buffers[8];
 
-  void bind(Array inputs, Array states, Array x, Array M, Array h, Array Jf) {
+  void bind(Array inputs, Array states, Array x, Array M, Array h, Array Jf, Array q_last, Array info) {
     const auto& f = *tick->formulation;
     const size_t nv = static_cast<size_t>(tick->state->nv), nf = static_cast<size_t>(f.layout.nf);
     if (x.size() != static_cast<size_t>(f.nx)) throw std::invalid_argument("x buffer needs nx entries");
     if (M.size() != nv * nv || h.size() != nv || Jf.size() != nf * nv)
       throw std::invalid_argument("M, h, Jf buffers need nv x nv, nv, nf x nv entries");
-    Array arrays[6] = {inputs, states, x, M, h, Jf};
-    for (int i = 0; i < 6; ++i) buffers[i] = nb::cast(arrays[i]);
-    tick->bind_buffers(inputs.data(), states.data(), x.data(), M.data(), h.data(), Jf.data());
+    if (q_last.size() != static_cast<size_t>(tick->state->nq) || info.size() != wbc::INFO_SIZE)
+      throw std::invalid_argument("q_last and info buffers need nq and 5 entries");
+    Array arrays[8] = {inputs, states, x, M, h, Jf, q_last, info};
+    for (int i = 0; i < 8; ++i) buffers[i] = nb::cast(arrays[i]);
+    tick->bind_buffers(inputs.data(), states.data(), x.data(), M.data(), h.data(), Jf.data(), q_last.data(),
+                       info.data());
+    info_ = info.data();
   }
 
-  int run(ConstVector q, ConstVector v) {
+  InputWriter inputs;
+
+  /// The input sources (wbc/native.py, NativeQP): ``scalars`` (piece, dotted attribute, slot, truth),
+  /// ``arrays`` (piece, dotted attribute, view), ``references`` (piece, attribute, tuple of views),
+  /// ``measured`` (contact name, force view, flag view); slots index the bound input buffer, views are
+  /// C-contiguous float64 views into it.
+  void bind_inputs(nb::list scalars, nb::list arrays, nb::list references, nb::list measured, nb::object constant_type,
+                   nb::object assign_parts) {
+    auto buffer = nb::cast<Array>(buffers[0]);
+    double* data = buffer.data();
+    const long n = static_cast<long>(buffer.size());
+    auto slot = [&](nb::handle i) {
+      const long k = nb::cast<long>(i);
+      if (k < 0 || k >= n) throw std::invalid_argument("input slot out of the buffer");
+      return data + k;
+    };
+    InputWriter w;
+    w.buffer = data;
+    auto entry = [](nb::handle item, size_t size) {  // one source: a tuple of ``size`` items
+      auto t = nb::cast<nb::tuple>(item);
+      if (nb::len(t) != size) throw std::invalid_argument("an input source has the wrong number of items");
+      return t;
+    };
+    auto at = [](const nb::tuple& t, Py_ssize_t i) { return nb::handle(PyTuple_GET_ITEM(t.ptr(), i)); };
+    for (auto item : scalars) {
+      auto t = entry(item, 4);
+      w.scalars.push_back({nb::borrow(at(t, 0)), InputWriter::attribute_path(nb::cast<std::string>(at(t, 1))),
+                           slot(at(t, 2)), nb::cast<bool>(at(t, 3))});
+    }
+    for (auto item : arrays) {
+      auto t = entry(item, 3);
+      w.arrays.push_back({nb::borrow(at(t, 0)), InputWriter::attribute_path(nb::cast<std::string>(at(t, 1))),
+                          Target(at(t, 2)), nb::none()});
+    }
+    for (auto item : references) {
+      auto t = entry(item, 3);
+      InputWriter::Reference r{nb::borrow(at(t, 0)), nb::str(nb::cast<std::string>(at(t, 1)).c_str()), {},
+                               nb::borrow(at(t, 2)), nb::none()};
+      for (auto v : nb::cast<nb::tuple>(at(t, 2))) r.views.emplace_back(v);
+      w.references.push_back(std::move(r));
+    }
+    for (auto item : measured) {
+      auto t = entry(item, 3);
+      const Target flag(at(t, 2));
+      if (flag.size != 1) throw std::invalid_argument("a measured-force flag is one number");
+      w.measured.push_back({nb::borrow(at(t, 0)), Target(at(t, 1)), flag.data});
+    }
+    w.constant_type = constant_type;
+    w.assign_parts = assign_parts;
+    w.all = nb::steal(PySlice_New(nullptr, nullptr, nullptr));
+    inputs = std::move(w);
+  }
+
+  /// Write the inputs (t and ``measured``, a mapping of contact names to forces) then run the tick.
+  int run_with_inputs(ConstVector q, ConstVector v, double t, nb::handle measured) {
+    if (!inputs.buffer) throw std::logic_error("NativeTick: inputs not bound");
+    const auto start = std::chrono::steady_clock::now();
+    inputs.write(t, measured);
+    info_[wbc::INFO_INPUTS] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return run(q, v, t);
+  }
+
+  double* info_ = nullptr;  // the bound info buffer (TickInfo)
+
+  int run(ConstVector q, ConstVector v, double t) {
     if (q.shape(0) != static_cast<size_t>(tick->state->nq) || v.shape(0) != static_cast<size_t>(tick->state->nv))
       throw std::invalid_argument("q and v need nq and nv entries");
     Eigen::Map<const Eigen::VectorXd> qm(q.data(), tick->state->nq), vm(v.data(), tick->state->nv);
-    return tick->tick(qm, vm);
+    return tick->tick(qm, vm, t);
   }
 
   nb::dict problem() const {
@@ -134,6 +369,44 @@ struct PyTick {
   }
 };
 
+/// The garbage collector's view of a NativeTick: it holds the Python pieces (their attributes are its
+/// inputs), and a piece may hold what holds the tick (a reference closing over the controller): without
+/// these the cycle would never be freed.
+int pytick_traverse(PyObject* self, visitproc visit, void* arg) {
+  if (!nb::inst_ready(self)) return 0;
+  const PyTick* t = nb::inst_ptr<PyTick>(self);
+  for (const auto& b : t->buffers) Py_VISIT(b.ptr());
+  const InputWriter& w = t->inputs;
+  for (const auto& s : w.scalars) Py_VISIT(s.piece.ptr());
+  for (const auto& a : w.arrays) {
+    Py_VISIT(a.piece.ptr());
+    Py_VISIT(a.target.view.ptr());
+    Py_VISIT(a.last.ptr());
+  }
+  for (const auto& r : w.references) {
+    Py_VISIT(r.piece.ptr());
+    Py_VISIT(r.views_tuple.ptr());
+    Py_VISIT(r.written.ptr());
+    for (const auto& v : r.views) Py_VISIT(v.view.ptr());
+  }
+  for (const auto& m : w.measured) Py_VISIT(m.force.view.ptr());
+  Py_VISIT(w.constant_type.ptr());
+  Py_VISIT(w.assign_parts.ptr());
+  Py_VISIT(Py_TYPE(self));
+  return 0;
+}
+
+int pytick_clear(PyObject* self) {
+  if (!nb::inst_ready(self)) return 0;
+  PyTick* t = nb::inst_ptr<PyTick>(self);
+  t->inputs = InputWriter();  // unbound: a later ``run`` raises instead of reading freed objects
+  return 0;
+}
+
+PyType_Slot pytick_slots[] = {{Py_tp_traverse, reinterpret_cast<void*>(pytick_traverse)},
+                              {Py_tp_clear, reinterpret_cast<void*>(pytick_clear)},
+                              {0, nullptr}};
+
 /// A native back end called on a whole problem (the Python path's use of eiquadprog).
 struct PySolver {
   std::unique_ptr<wbc::Solver> solver;
@@ -153,7 +426,7 @@ NB_MODULE(_native, m) {
 
   m.def("kinds", &wbc::Registry::kinds, "The Python class names of the pieces the native tick builds.");
 
-  nb::class_<PyTick>(m, "NativeTick")
+  nb::class_<PyTick>(m, "NativeTick", nb::type_slots(pytick_slots))
       .def(
           "__init__",
           [](PyTick* self, nb::bytes model, nb::list tasks, nb::list contacts, nb::list constraints,
@@ -168,11 +441,23 @@ NB_MODULE(_native, m) {
           "model"_a, "tasks"_a, "contacts"_a, "constraints"_a, "regularization"_a, "eliminate_torques"_a, "solver"_a,
           "settings"_a, "dt"_a, "weights_offset"_a, "active_offset"_a)
       .def("bind_buffers", &PyTick::bind, "inputs"_a.noconvert(), "states"_a.noconvert(), "x"_a.noconvert(),
-           "M"_a.noconvert(), "h"_a.noconvert(), "Jf"_a.noconvert(),
-           "Bind the buffers every tick reads (inputs, states) and writes (x, M, h, Jf); kept alive here.")
-      .def("tick", &PyTick::run, "q"_a.noconvert(), "v"_a.noconvert(),
-           "One tick at (q, v): returns the status code (0 ok, 1 invalid weight, 2 non-finite reference, 3 solver "
-           "failed, 4 non-finite solution); x is written into the bound buffer.")
+           "M"_a.noconvert(), "h"_a.noconvert(), "Jf"_a.noconvert(), "q_last"_a.noconvert(), "info"_a.noconvert(),
+           "Bind the buffers every tick reads (inputs, states) and writes (x, M, h, Jf, q_last: the last finite q, "
+           "info: update, assembly and solve seconds, the iterations, the seconds ``run`` spent writing the "
+           "inputs); kept alive here.")
+      .def("bind_inputs", &PyTick::bind_inputs, "scalars"_a, "arrays"_a, "references"_a, "measured"_a,
+           "constant_type"_a, "assign_parts"_a,
+           "The sources of the per-tick inputs, read from the Python pieces by ``run`` (wbc/native.py).")
+      .def("run", &PyTick::run_with_inputs, "q"_a.noconvert(), "v"_a.noconvert(), "t"_a, "measured"_a,
+           "Write the inputs (bind_inputs) at time t (s) with the measured forces, then tick (see ``tick``).")
+      .def("tick", &PyTick::run, "q"_a.noconvert(), "v"_a.noconvert(), "t"_a,
+           "One tick at (q, v) and time t (s): returns the status code (0 ok, 1 invalid weight, 2 non-finite "
+           "reference, 3 solver failed, 4 non-finite solution, 5 non-finite q or v or t: nothing run); x is "
+           "written into the bound buffer.")
+      .def("conditioning", [](const PyTick& t, double weight_ratio, double structural_rank) {
+        return t.tick->conditioning(weight_ratio, structural_rank);
+      }, "weight_ratio"_a, "structural_rank"_a,
+           "rho = sigma_min / sigma_max of the last tick's primary rows (QPController.conditioning's ratio).")
       .def("reset", [](PyTick& t) { t.tick->reset(); }, "Cold solver start and integrators at zero.")
       .def_prop_ro("timings", [](const PyTick& t) {
         auto a = t.tick->timings();

@@ -1,5 +1,7 @@
 #include "tick.hpp"
 
+#include <Eigen/SVD>
+#include <cmath>
 #include <map>
 #include <stdexcept>
 
@@ -52,13 +54,15 @@ NativeTick::NativeTick(const std::string& model_bytes, const std::vector<Params>
 }
 
 void NativeTick::bind_buffers(const double* inputs, double* states, double* x, double* M_out, double* h_out,
-                              double* Jf_out) {
+                              double* Jf_out, double* q_last, double* info) {
   for (auto& t : formulation->tasks) t->attach_state(states);
   inputs_ = inputs;
   x_out_ = x;
   M_out_ = M_out;
   h_out_ = h_out;
   Jf_out_ = Jf_out;
+  q_last_ = q_last;
+  info_ = info;
 }
 
 void NativeTick::reset() {
@@ -66,11 +70,14 @@ void NativeTick::reset() {
   for (auto& t : formulation->tasks) t->reset();
 }
 
-int NativeTick::tick(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v) {
+int NativeTick::tick(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
+                     double t) {
   if (!inputs_) throw std::logic_error("NativeTick: buffers not bound");
+  if (!(q.allFinite() && v.allFinite() && std::isfinite(t))) return TICK_NONFINITE_STATE;
+  Eigen::Map<Eigen::VectorXd>(q_last_, state->nq) = q;
   Formulation& f = *formulation;
   Tick tick;
-  tick.t = inputs_[0];
+  tick.t = t;
   tick.dt = dt_;
   tick.inputs = inputs_;
   for (size_t i = 0; i < f.tasks.size(); ++i) f.tasks[i]->weight = inputs_[weights_offset_ + i];
@@ -82,6 +89,10 @@ int NativeTick::tick(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Re
   const bool weights_ok = f.assemble(tick);
   const auto t2 = Clock::now();
   timings_ = {seconds(t0, t1), seconds(t1, t2), 0.0};
+  info_[INFO_UPDATE] = timings_[0];
+  info_[INFO_ASSEMBLY] = timings_[1];
+  info_[INFO_SOLVE] = 0.0;
+  info_[INFO_ITERATIONS] = 0.0;
   // mirror M, h, J_f into Python's arrays (row-major)
   const int nv = state->nv, nf = f.layout.nf;
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -94,12 +105,54 @@ int NativeTick::tick(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Re
   result_ = solver_->solve(f.H, f.g, f.A, f.b, f.solver_C(), f.solver_l(), f.solver_u(), constant_C_);
   const auto t3 = Clock::now();
   timings_[2] = seconds(t2, t3);
+  info_[INFO_SOLVE] = timings_[2];
+  info_[INFO_ITERATIONS] = result_.iterations;
   if (!result_.ok) return TICK_SOLVER_FAILED;
   Eigen::Map<Eigen::VectorXd> x(x_out_, f.nx);
   f.full_solution(solver_->x(), x);
   const double s = x.sum();
   if (s - s != 0.0) return TICK_NONFINITE_SOLUTION;
   return TICK_OK;
+}
+
+double NativeTick::conditioning(double weight_ratio, double structural_rank) const {
+  const Formulation& f = *formulation;
+  const int nv = state->nv;
+  double w_max = 0.0;
+  for (const auto& t : f.tasks) w_max = std::max(w_max, t->weight);
+  std::vector<std::pair<int, int>> blocks;  // (first row, rows): J_c blocks first, then A_task blocks
+  int rows = 0, n_contact_blocks = 0;
+  for (size_t i = 0; i < f.contacts.size(); ++i)
+    if (f.contacts[i]->active && f.contacts[i]->dim > 0) {
+      blocks.emplace_back(f.contact_row[i], f.contacts[i]->dim);
+      rows += f.contacts[i]->dim;
+      ++n_contact_blocks;
+    }
+  for (size_t i = 0; i < f.tasks.size(); ++i) {
+    const Task& t = *f.tasks[i];
+    if (t.dim > 0 && t.weight > 0.0 && t.weight >= weight_ratio * w_max &&
+        f.A_task.block(f.task_row[i], 0, t.dim, nv).any()) {
+      blocks.emplace_back(f.task_row[i], t.dim);
+      rows += t.dim;
+    }
+  }
+  if (rows == 0) return 1.0;
+  Eigen::MatrixXd B(rows, nv);
+  int r = 0;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const auto [first, n] = blocks[k];
+    if (static_cast<int>(k) < n_contact_blocks)
+      B.middleRows(r, n) = f.Jc.middleRows(first, n);
+    else
+      B.middleRows(r, n) = f.A_task.block(first, 0, n, nv);
+    r += n;
+  }
+  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(B).singularValues();  // descending
+  if (!(sv.size() > 0) || sv[0] <= 0.0) return 1.0;
+  Eigen::Index i = 0;
+  for (Eigen::Index k = 0; k < sv.size(); ++k)
+    if (sv[k] > structural_rank * sv[0]) i = k;
+  return sv[i] / sv[0];
 }
 
 }  // namespace wbc

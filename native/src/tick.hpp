@@ -3,9 +3,12 @@
 // fallbacks in Python).
 //
 // Per tick Python fills the input buffer (layout in wbc/native.py: t, the task weights, the contacts'
-// active flags, then each piece's own inputs) and calls ``tick(q, v)``; the solution x = [q̈; τ; λ] is
-// written into the output buffer, and M, h and J_f into Python's own arrays (the Python formulation's
-// ``state.M``, ``state.h``, ``Jf``), so that its ``dynamics_residual`` holds on either path.
+// active flags, then each piece's own inputs) and calls ``tick(q, v, t)``; the tick first checks that q and
+// v are finite (else nothing runs: TICK_NONFINITE_STATE) and copies q into the bound ``q_last`` buffer (the
+// last finite configuration, for the safe torque); the solution x = [q̈; τ; λ] is written into the output
+// buffer, M, h and J_f into Python's own arrays (the Python formulation's ``state.M``, ``state.h``, ``Jf``),
+// so that its ``dynamics_residual`` holds on either path, and the tick's timings and iterations into the
+// ``info`` buffer.
 #pragma once
 
 #include <array>
@@ -26,6 +29,13 @@ enum TickStatus : int {
   TICK_NONFINITE_REFERENCE = 2,  // a task target or a contact row is NaN/inf (nothing solved)
   TICK_SOLVER_FAILED = 3,        // the solver failed (after its cold retry): Python relaxes
   TICK_NONFINITE_SOLUTION = 4,   // the solver returned NaN/inf
+  TICK_NONFINITE_STATE = 5,      // q or v holds a NaN or an inf (nothing run, q_last untouched)
+};
+
+/// The entries of the ``info`` buffer a tick writes.
+/// (INFO_INPUTS, the seconds spent writing the inputs, is written by the binding, native/src/module.cpp.)
+enum TickInfo : int {
+  INFO_UPDATE = 0, INFO_ASSEMBLY = 1, INFO_SOLVE = 2, INFO_ITERATIONS = 3, INFO_INPUTS = 4, INFO_SIZE = 5
 };
 
 class NativeTick {
@@ -37,11 +47,21 @@ class NativeTick {
              const std::string& solver, const SolverSettings& settings, double dt, int weights_offset,
              int active_offset);
 
-  /// Bind the buffers the tick reads and writes (owned by Python, kept alive by the binding).
-  void bind_buffers(const double* inputs, double* states, double* x, double* M_out, double* h_out, double* Jf_out);
+  /// Bind the buffers the tick reads and writes (owned by Python, kept alive by the binding): ``q_last``
+  /// (nq) receives each finite q, ``info`` (INFO_SIZE) the seconds of the pinocchio pass, the assembly and
+  /// the solve, and the solver's iterations (TickInfo).
+  void bind_buffers(const double* inputs, double* states, double* x, double* M_out, double* h_out, double* Jf_out,
+                    double* q_last, double* info);
 
-  /// One tick at (q, v); returns a TickStatus.
-  int tick(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v);
+  /// One tick at (q, v) and time t (s); returns a TickStatus.
+  int tick(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v, double t);
+
+  /// ρ = σ_min / σ_max of the primary rows of the last assembled tick, as ``QPController.conditioning``
+  /// computes it (wbc/qp_controller.py): the active contacts' J_c rows and the q̈ blocks of the tasks with a
+  /// weight > 0, at least ``weight_ratio`` times the largest task weight and a q̈ block that is not zero;
+  /// singular values at or below ``structural_rank`` σ_max left out; 1 when there are no such rows or
+  /// σ_max = 0.  Dimensionless.
+  double conditioning(double weight_ratio, double structural_rank) const;
 
   void reset();
 
@@ -64,6 +84,8 @@ class NativeTick {
   double* M_out_ = nullptr;
   double* h_out_ = nullptr;
   double* Jf_out_ = nullptr;
+  double* q_last_ = nullptr;
+  double* info_ = nullptr;
   SolveResult result_;
   std::array<double, 3> timings_{0.0, 0.0, 0.0};
 };
