@@ -61,12 +61,16 @@ class SwingFootTask(FrameTask):
         if not np.all(np.isfinite(self.target)):
             raise ValueError(f"{name}: target must be finite")
         self._start_given = start is not None
-        self._p0 = None if start is None else check_vector(name, "start", start, 3).copy()
-        if self._p0 is not None and not np.all(np.isfinite(self._p0)):
-            raise ValueError(f"{name}: start must be finite")
+        #: the captured swing start: p₀ (3, WORLD, m), R₀ (9, row-major), has p₀, has R₀ (0 or 1); one array, so
+        #: that the compiled tick (``wbc.native``) can share it (it captures into this array then)
+        self.capture = np.zeros(14)
+        if start is not None:
+            p0 = check_vector(name, "start", start, 3)
+            if not np.all(np.isfinite(p0)):
+                raise ValueError(f"{name}: start must be finite")
+            self.capture[:3], self.capture[12] = p0, 1.0
         self._R_given = None if orientation is None else np.array(orientation, dtype=float)
-        self._R0: np.ndarray | None = None
-        self._hold_p = np.zeros(3) if self._p0 is None else self._p0.copy()
+        self._hold_p = self.capture[:3].copy()
         self._hold_R = np.eye(3)
         self._zero = np.zeros(3)
         angular = bool(np.any(np.asarray(mask, dtype=bool)[3:])) if np.shape(mask) == (6,) else False
@@ -81,7 +85,15 @@ class SwingFootTask(FrameTask):
     @property
     def start(self) -> np.ndarray | None:
         """p₀ (WORLD, m): given, or captured at lift-off; None before the capture."""
-        return self._p0
+        return self.capture[:3].copy() if self.capture[12] else None
+
+    @property
+    def _p0(self) -> np.ndarray | None:
+        return self.capture[:3] if self.capture[12] else None
+
+    @property
+    def _R0(self) -> np.ndarray | None:
+        return self.capture[3:12].reshape(3, 3) if self.capture[13] else None
 
     def trajectory(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(p, ṗ, p̈) of the reference at time t (s), WORLD (m, m/s, m/s²); the held pose before a capture."""
@@ -113,10 +125,10 @@ class SwingFootTask(FrameTask):
         """FrameTask's (e, ė, a), after capturing the start at the first tick at or after lift-off."""
         placement = state.placement[self._index]
         if t >= self.lift_off:
-            if self._p0 is None:
-                self._p0 = placement.translation.copy()
-            if self._R0 is None:
-                self._R0 = placement.rotation.copy()
+            if not self.capture[12]:
+                self.capture[:3], self.capture[12] = placement.translation, 1.0
+            if not self.capture[13]:
+                self.capture[3:12], self.capture[13] = placement.rotation.reshape(9), 1.0
         else:
             if self._p0 is None:
                 self._hold_p = placement.translation.copy()
@@ -125,5 +137,5 @@ class SwingFootTask(FrameTask):
 
     def reset(self) -> None:
         if not self._start_given:
-            self._p0 = None
-        self._R0 = None
+            self.capture[12] = 0.0
+        self.capture[13] = 0.0

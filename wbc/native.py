@@ -209,6 +209,22 @@ def _frame_task(task, f: QPFormulation) -> Exported:
     return Exported(params, (("kp", 6), ("kd", 6)), 9 * has_p + 15 * has_o, inputs)
 
 
+def _swing_foot_task(task, f: QPFormulation) -> Exported:
+    """FrameTask's rows, the reference computed on the C++ side from the swing's parameters; no reference
+    inputs.  State: the task's ``capture`` (p₀, R₀ row-major, has p₀, has R₀), shared with the Python task."""
+    frame = _frame_task(task, f)
+    given = task._R_given is not None
+    params = dict(frame.params, lift_off=task.lift_off, touch_down=task.touch_down, target=task.target,
+                  apex_height=task.apex_height, has_given_orientation=float(given),
+                  given_orientation=task._R_given if given else np.eye(3))
+
+    def attach_state(view: np.ndarray) -> None:
+        view[:] = task.capture
+        task.capture = view  # the task's capture is now the numbers the C++ side writes
+
+    return Exported(params, frame.live, 0, None, task.capture.size, attach_state)
+
+
 def _posture_task(task, f: QPFormulation) -> Exported:
     """Inputs: q_ref (nq), v_ref (nv), a_ref (nv)."""
     nq, nv = f.state.nq, f.state.nv
@@ -322,6 +338,7 @@ EXPORTERS: dict[str, tuple[str, Callable[[object, QPFormulation], Exported]]] = 
     "tasks.com_task.CoMTask": ("CoMTask", _com_task),
     "tasks.centroidal_momentum_task.CentroidalMomentumTask": ("CentroidalMomentumTask", _centroidal_momentum_task),
     "tasks.base_orientation_task.BaseOrientationTask": ("BaseOrientationTask", _frame_task),
+    "tasks.swing_foot_task.SwingFootTask": ("SwingFootTask", _swing_foot_task),
     "tasks.torque_limits.TorqueLimits": ("TorqueLimits", _torque_limits),
     "tasks.joint_limits.JointPositionLimits": ("JointPositionLimits", _joint_position_limits),
     "tasks.joint_limits.JointVelocityLimits": ("JointVelocityLimits", _joint_velocity_limits),

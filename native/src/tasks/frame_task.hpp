@@ -34,6 +34,16 @@ class FrameTask : public Task {
   }
 
   void fill(const RobotState& state, const Tick& tick, Rows A, VecRef b) override {
+    const double* in = tick.inputs + input_offset;
+    const double* position = in + 12;
+    fill_rows(state, in, in + 6, position, position + 9 * has_position_, A, b);
+  }
+
+ protected:
+  /// The rows for gains kp, kd (6 each) and the references: p_ref, v_ref, a_ref (9, if has_position) at
+  /// ``position``, R_ref (9, row-major), ω_ref, ω̇_ref (if has_orientation) at ``orientation``.
+  void fill_rows(const RobotState& state, const double* kp_in, const double* kd_in, const double* position,
+                 const double* orientation, Rows A, VecRef b) {
     const int k = index_;
     const Eigen::Matrix3d RT = axes_.transpose();
     // both halves of the Jacobian in the task axes: blockdiag(Rᵀ, Rᵀ) J
@@ -41,20 +51,17 @@ class FrameTask : public Task {
     J6_.bottomRows<3>().noalias() = RT * state.J[k].bottomRows<3>();
     const auto& vel = state.velocity[k];
     Vector6 e = Vector6::Zero(), de = Vector6::Zero(), a = Vector6::Zero();
-    const double* in = tick.inputs + input_offset;
-    Eigen::Map<const Vector6> kp(in), kd(in + 6);
-    in += 12;
+    Eigen::Map<const Vector6> kp(kp_in), kd(kd_in);
     if (has_position_) {
-      Eigen::Map<const Eigen::Vector3d> p_ref(in), v_ref(in + 3), a_ref(in + 6);
+      Eigen::Map<const Eigen::Vector3d> p_ref(position), v_ref(position + 3), a_ref(position + 6);
       e.head<3>() = RT * (p_ref - state.position[k]);
       de.head<3>() = RT * (v_ref - vel.head<3>());
       a.head<3>() = RT * a_ref;
-      in += 9;
     }
     if (has_orientation_) {
       using RowMajor3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-      Eigen::Map<const RowMajor3> R_ref(in);
-      Eigen::Map<const Eigen::Vector3d> w_ref(in + 9), dw_ref(in + 12);
+      Eigen::Map<const RowMajor3> R_ref(orientation);
+      Eigen::Map<const Eigen::Vector3d> w_ref(orientation + 9), dw_ref(orientation + 12);
       const Eigen::Matrix3d err = R_ref * state.rotation[k].transpose();
       e.tail<3>() = RT * RobotState::log3(err);
       de.tail<3>() = RT * (w_ref - vel.tail<3>());
@@ -70,6 +77,8 @@ class FrameTask : public Task {
       b[i] = command[r] - drift[r];
     }
   }
+
+  int frame_index() const { return index_; }
 
  private:
   using Vector6 = Eigen::Matrix<double, 6, 1>;
