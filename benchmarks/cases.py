@@ -62,7 +62,7 @@ from wbc import QPController
 from wbc.hybrid import build_qp
 from wbc.ik import solve_ik
 from wbc.legged.scenario import LeggedScenario
-from wbc.reference import circle_motion
+from wbc.reference import ConstantReference, circle_motion
 from wbc.simulation import run
 
 from report import has_path_option
@@ -336,8 +336,9 @@ def spec_of(ctrl: QPController, times: np.ndarray) -> tuple[dict, dict[str, np.n
                 args["orientation"] = tabulate(f"{t.name}/orientation", t.orientation, True)
             pieces.append(piece("FrameTask", **args))
         elif isinstance(t, PostureTask):
-            constant = getattr(t, "_constant", None)
-            reference = constant if constant is not None else tabulate(f"{t.name}/reference", t.reference, True)
+            ref = t.reference  # a fixed target goes as its configuration (what PlaCo's joints task takes)
+            fixed = isinstance(ref, ConstantReference) and not (np.any(ref.value[1]) or np.any(ref.value[2]))
+            reference = ref.value[0] if fixed else tabulate(f"{t.name}/reference", ref, True)
             pieces.append(piece("PostureTask", reference=reference, kp=t.kp, kd=t.kd, weight=t.weight,
                                 joints=t.joints, name=t.name))
         elif isinstance(t, ContactForceTask):

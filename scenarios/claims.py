@@ -387,10 +387,19 @@ def claim_4(sam: Mapping) -> Row:
                      and fm["first_unstable_period_ms"] is None)
     sensitive = any(x["unstable_cells"] for g in gains for x in b[g].values() if x["stable_at_nominal"])
     if sensitive and inverse_hurts:
-        verdict = (f"holds: at the scenario's force gains only the laws that map errors through J⁻¹ (raibert_craig, "
-                   f"west_asada) lose stability with the sampling (from T = {_g(rc['first_unstable_period_ms'])} ms), "
-                   f"Fisher–Mujtaba's (S⊥J)⁺ does not; with a 10 x integral gain, delay and sampling destabilise every "
-                   f"force-controlling law and the QP, and a softer surface restabilises them")
+        by_period = sorted(k for k, x in b[nominal].items()
+                           if x["stable_at_nominal"] and x["first_unstable_period_ms"] is not None)
+        verdict = (f"holds: at the scenario's force gains ({nominal}) the laws that lose stability with the sampling "
+                   f"are {', '.join(by_period)} (Raibert–Craig from T = {_g(rc['first_unstable_period_ms'])} ms), "
+                   f"not Fisher–Mujtaba's (S⊥J)⁺")
+        for gain in gains[1:]:  # the other gains, as measured
+            delay_bound = sorted(k for k, x in b[gain].items()
+                                 if x["stable_at_nominal"]
+                                 and (x["stable_up_to_delay_ms"] or 0) < max(sam["settings"]["delays_ms"]))
+            soft = sorted(k for k, x in b[gain].items() if x["stable_at_nominal"] and x["unstable_timeconsts_ms"]
+                          and max(sam["settings"]["timeconsts_ms"]) not in x["unstable_timeconsts_ms"])
+            verdict += (f"; at {gain} the delay destabilises {len(delay_bound)}/{len(b[gain])} controllers"
+                        + (f", and the softest surface restabilises {', '.join(soft)}" if soft else ""))
     elif sensitive:
         verdict = "holds only in part: stability depends on the sampling and the delay, but not more so for J⁻¹"
     else:
@@ -424,7 +433,7 @@ def claim_5(surf: Mapping) -> Row:
     better_motion = [k for k, r in rows.items() if (r["estimate"]["motion_rms_m"] or 1e9) < 0.5 * (r["belief"]["motion_rms_m"] or 0)]
     better_force = [k for k, r in rows.items() if (r["estimate"]["force_rms_N"] or 1e9) < (r["belief"]["force_rms_N"] or 0)]
     all_conv = len(converged) == len(rows) and bool(rows)
-    if all_conv and errors and max(errors) < 1.0 and better_motion:
+    if all_conv and errors and max(errors) < unknown_surface.CONVERGED_DEG and better_motion:
         verdict = (f"holds: at {worst}° the estimate converges for every controller (within {unknown_surface.CONVERGED_DEG:g}° "
                    f"after {_g(max(converged), 2)} s at most, {_g(max(errors), 2)}° at the end) and removes the motion "
                    f"error along the real surface for {len(better_motion)}/{len(rows)} controllers, the force error "

@@ -100,7 +100,7 @@ def main(argv=None) -> None:
             continue
         viewer = Viewer(robot, controller, targets={"target": "position"}, friction_cones=True, q0=q0, live=False,
                         meshes="visual")
-        viewer.snapshot(log, out / f"{name}.png", t=t)
+        viewer.snapshot(log, out / f"{name}.png", t=t, tail=0.2)  # a short replay: quick to render
         progress(f"    {out / f'{name}.png'}")
     for name in (n for n in args.only if n in LEGGED):
         scenario, t, distance = LEGGED[name]

@@ -47,6 +47,9 @@ class ContactForceTask(Task):
     def reset(self) -> None:
         self.integral[:] = 0.0
 
+    def forget_integrators(self) -> None:
+        self.integral[:] = 0.0
+
     def commanded_force(self, tick: TickContext) -> np.ndarray:
         """The force asked of the QP this tick (N, contact basis), updating the integral."""
         ref = np.atleast_1d(np.asarray(self.reference(tick.t), dtype=float))

@@ -155,6 +155,42 @@ def test_the_fault_schedule_changes_a_copy_of_the_world_and_restores_it():
     np.testing.assert_array_equal(model.actuator_ctrlrange, before[2])
 
 
+@pytest.mark.parametrize("fault", ["force_demand", "iteration_limit", "torque_derating"])
+def test_a_run_that_ends_inside_a_fault_leaves_the_controller_nominal(fault):
+    """The controller-side faults (a force bound, the solver's cap, the torque limits told to the controller)
+    act on the live controller, which outlives the run: ``run`` undoes them when it ends, even inside the
+    window."""
+    setup = faults.build("wall", fault, "qp")
+    t0, _ = setup.window
+    nominal = (np.array(setup.monitor.torque_limits, copy=True),
+               [float(c.f_min) for c in setup.monitor.contacts if hasattr(c, "f_min")])
+    solvers = [e.solver for e in setup.schedule.events if hasattr(e, "solver")]
+    caps = [s.max_iter for s in solvers]
+    run(setup.monitor, setup.robot, t0 + 0.05, setup.q0, contacts=setup.contacts, faults=setup.schedule)
+    np.testing.assert_array_equal(setup.monitor.torque_limits, nominal[0])
+    assert [float(c.f_min) for c in setup.monitor.contacts if hasattr(c, "f_min")] == nominal[1]
+    assert [s.max_iter for s in solvers] == caps
+
+
+def test_recovering_from_an_episode_keeps_the_plan_and_forgets_the_integrators():
+    """What the monitor calls when a degraded episode ends (``Controller.recover``): the contact switch stays in
+    contact and keeps its log, the QP's force integrals go to zero; ``reset`` (between runs) forgets both."""
+    setup = faults.build("make_break", "sensor_noise", "qp")
+    switch = setup.monitor.inner
+    t_press = setup.window[0]
+    run(setup.monitor, setup.robot, t_press, setup.q0, contacts=setup.contacts, faults=setup.schedule)
+    assert switch.in_contact and switch.phase_log
+    force_tasks = [t for t in switch.contact.tasks if hasattr(t, "integral")]
+    for t in force_tasks:
+        t.integral[:] = 1.0
+    log_before = list(switch.phase_log)
+    switch.recover()
+    assert switch.in_contact and switch.phase_log == log_before
+    assert force_tasks and all(np.all(t.integral == 0.0) for t in force_tasks)
+    switch.reset()
+    assert not switch.in_contact and not switch.phase_log
+
+
 def test_sensor_faults_corrupt_the_readings_as_stated():
     """``ForceSensorFaults.read`` outside and inside its windows: what the wrapped controller is handed."""
     setup = faults.build("wall", None, "qp")

@@ -181,6 +181,12 @@ class Controller(ABC):
     def reset(self) -> None:
         """Forget integrators and warm starts (call between runs)."""
 
+    def recover(self) -> None:
+        """Forget what the controller wound up while it could not act (force integrators, warm starts), but keep
+        its plan of the run (a contact mode, a swing's start, a force ramp): what ``wbc.monitor.FaultMonitor``
+        calls when a degraded episode ends.  Default: ``reset`` (a controller whose state is all integrators)."""
+        self.reset()
+
     def safe_torque(self, v: np.ndarray | None = None) -> np.ndarray:
         """The documented fallback torque (see the module docstring)."""
         if self._last_finite_q is None:

@@ -348,7 +348,7 @@ class FaultMonitor(Controller):
         good = result.ok
         degraded = not good or self._saturated_run >= SATURATED_TICKS
         if self._degraded and not degraded:  # the episode is over: forget what wound up during it
-            self.inner.reset()
+            self.inner.recover()
             note = "the controller was reset after a degraded episode (its integrators wound up while it could not act)"
             message = "; ".join(x for x in (message, note) if x)
         self._degraded = degraded

@@ -93,7 +93,11 @@ class Task(ABC):
         """Write this task's rows: A (dim x nx, zeroed by the caller) and b (dim)."""
 
     def reset(self) -> None:
-        """Forget internal state (integrators)."""
+        """Forget internal state (integrators, and whatever the task captured of the run)."""
+
+    def forget_integrators(self) -> None:
+        """Forget what the task integrated, keeping what it captured of the run (e.g. a swing's start): called
+        when a controller recovers from a degraded episode (``Controller.recover``).  Default: nothing."""
 
 
 class Contact(ABC):

@@ -171,6 +171,16 @@ class QPController(Controller):
         self.last_x = None
         self._singularity_countdown, self._near_singularity = 0, False
 
+    def recover(self) -> None:
+        """The tasks forget their integrators (``Task.forget_integrators``), the solver its warm start; the
+        tasks' captured state (a swing's start) and the contacts' ramps stay."""
+        self.solver.reset()
+        for t in self.formulation.tasks:
+            t.forget_integrators()
+        if self._native is not None:
+            self._native.reset()  # the C++ side: a cold solver and the force integrators at zero (it captures nothing)
+        self.last_x = None
+
     def check_feasible(self, q, v=None, t: float = 0.0) -> None:
         """Solve once at (q, v) and raise ValueError if the task set is infeasible there (a build-time check)."""
         v = np.zeros(self.nv) if v is None else v
@@ -236,7 +246,7 @@ class QPController(Controller):
             return super()._checked(q, v, t, measured_forces)  # it returns before computing anything
         if code == native.NONFINITE_STATE:  # the Python checks say which, and keep the last finite q
             return super()._checked(q, v, t, measured_forces)
-        self._last_finite_q = n.q_last  # the tick's copy of this (finite) q
+        self._last_finite_q = n.q_last  # a view of the C++ buffer holding the last finite q (copied each tick)
         # an OK tick's x is finite (checked in C++), so is its τ: Controller._checked's check of τ holds
         return self._native_outcome(code, q, v, status, message)
 

@@ -49,6 +49,11 @@ class ContactSwitch(Controller):
     def contacts(self):
         return getattr(self.contact, "contacts", [])
 
+    def recover(self) -> None:
+        """Both controllers recover (``Controller.recover``); the contact mode and its log stay."""
+        self.free.recover()
+        self.contact.recover()
+
     def reset(self) -> None:
         self.free.reset()
         self.contact.reset()

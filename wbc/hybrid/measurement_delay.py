@@ -83,7 +83,11 @@ class MeasurementDelay(Controller):
         return self._line[0]
 
     def compute(self, q, v, t: float = 0.0, measured_forces: Readings = None) -> ControlResult:
-        return self.inner.compute(q, v, t, self.delayed(measured_forces))
+        try:
+            readings = self.delayed(measured_forces)
+        except Exception:  # malformed readings (not a mapping): handed on as they are, the controller reports them
+            readings = measured_forces
+        return self.inner.compute(q, v, t, readings)
 
     def _compute(self, q, v, t, measured) -> ControlResult:  # not reached: ``compute`` hands on whole ticks
         return self.inner.compute(q, v, t, self.delayed(measured))

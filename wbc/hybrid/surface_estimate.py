@@ -111,6 +111,7 @@ class SurfaceEstimate:
         self.prior = surface
         self.plane = None if plane is None else tuple(plane)
         self._B = plane_basis(self.plane)
+        self.version = -1  # bumped by every change of the normal (the readers re-sync on a new version)
         self.reset()
 
     def reset(self) -> None:
@@ -118,7 +119,7 @@ class SurfaceEstimate:
         self.normal = np.asarray(self.prior.normal, dtype=float).copy()
         self.rotation = self.prior.rotation
         self.confidence = 0.0
-        self.version = getattr(self, "version", -1) + 1
+        self.version += 1
 
     @property
     def surface(self) -> Surface:
@@ -251,6 +252,7 @@ class TrackedPointContact(PointContact):
         B = PointContact.surface_basis(est.rotation, mu, plane, sliding)
         self._basis[:] = B
         self._BT[:] = B.T
+        self.surface = est.surface  # the gap and the monitor's geometry follow the estimate too
         self._version = est.version
 
     def motion_rows(self, state, Jc: np.ndarray, rhs: np.ndarray) -> None:
@@ -319,6 +321,7 @@ class SurfaceEstimation(Controller):
         self._data = controller.model.createData()
         self._frame = controller.model.getFrameId(task.tool_frame)
         self.history: list[tuple[float, np.ndarray, np.ndarray, float]] = []
+        self.failed_updates = 0  # ticks whose estimator update raised (malformed readings): the belief was kept
 
     def __getattr__(self, name: str):  # the wrapped controller's attributes (contacts, task, ...)
         if name == "inner":
@@ -350,7 +353,7 @@ class SurfaceEstimation(Controller):
         try:
             self.observe(q, v, t, measured_forces)
         except Exception:  # the estimate never stops the loop: the wrapped controller runs on the last belief
-            pass
+            self.failed_updates += 1
         return self.inner.compute(q, v, t, measured_forces)
 
     def _compute(self, q, v, t, measured) -> ControlResult:  # not reached: ``compute`` hands on whole ticks
@@ -361,3 +364,4 @@ class SurfaceEstimation(Controller):
         self.estimator.reset()
         self.estimate.reset()
         self.history.clear()
+        self.failed_updates = 0

@@ -260,7 +260,11 @@ class ForceSensorFaults(ForceSensorErrors):
         return out
 
     def compute(self, q, v, t: float = 0.0, measured_forces=None) -> ControlResult:
-        return self.inner.compute(q, v, t, self.read(measured_forces, t))
+        try:
+            readings = self.read(measured_forces, t)
+        except Exception:  # malformed readings (not a mapping): handed on as they are, the controller reports them
+            readings = measured_forces
+        return self.inner.compute(q, v, t, readings)
 
     def _compute(self, q, v, t, measured) -> ControlResult:  # not reached: ``compute`` hands on whole ticks
         return self.inner.compute(q, v, t, self.read(measured, t))

@@ -93,6 +93,9 @@ class LeggedLaw(Controller):
         for c in self.contacts:
             c.reset()
 
+    def recover(self) -> None:
+        """Nothing is integrated here: the swings' starts and the contacts' ramps stay (``Controller.recover``)."""
+
     # ---------------------------------------------------------------- per tick
     def _released_swing(self, contact: RampedContact, t: float):
         """The swing task that moves a released foot at time t (the latest whose lift-off has passed)."""

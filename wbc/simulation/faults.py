@@ -73,6 +73,10 @@ class FaultEvent:
     def apply(self, sim: MujocoSimulation, t: float) -> None:
         """Set this event's effect for simulated time ``t`` (s)."""
 
+    def restore(self, sim: MujocoSimulation) -> None:
+        """Put the nominal values back (a time before every window: ``apply`` restores them)."""
+        self.apply(sim, -math.inf)
+
 
 def _surface_geom(sim: MujocoSimulation, surface: str) -> int:
     gid = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_GEOM, surface)
@@ -265,6 +269,17 @@ class FaultSchedule:
             e.bind(sim)
         self._limits0 = sim.model.actuator_ctrlrange[:, 1].copy()
         self._scale = 1.0
+
+    def restore(self, sim: MujocoSimulation) -> None:
+        """Undo every event (called by ``run`` when the loop ends, however it ends): the MuJoCo model is the run's
+        copy, but a force bound, a solver cap and the torque limits told to ``on_torque_limits`` belong to the
+        live controller, which outlives the run."""
+        for e in self.events:
+            e.restore(sim)
+        if self._scale != 1.0 and self._limits0 is not None:
+            self._scale = 1.0
+            for callback in self.on_torque_limits:
+                callback(self._limits0.copy())
 
     def apply(self, sim: MujocoSimulation) -> None:
         """Set every event's effect for the simulation's current time (called by ``run`` before each tick)."""

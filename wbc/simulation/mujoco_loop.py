@@ -258,6 +258,18 @@ def run(controller: Controller, robot: Robot, duration: float, q0, v0=None, cont
     refs = dict(references or {})
     for name, fn in refs.items():
         log.references[name] = np.zeros((n_ticks, np.atleast_1d(fn(0.0)).size))
+    try:
+        _loop(controller, sim, log, n_ticks, control_dt, contacts, refs, force_feedback, on_tick, faults)
+    finally:
+        if faults is not None:
+            faults.restore(sim)  # what the faults changed in the live controller does not outlive the run
+    return log
+
+
+def _loop(controller: Controller, sim: MujocoSimulation, log: RunLog, n_ticks: int, control_dt: float,
+          contacts: Mapping[str, str], refs: Mapping[str, Callable[[float], np.ndarray]], force_feedback: bool,
+          on_tick, faults) -> None:
+    """The ticks of ``run``: read, compute, log, step."""
     for k in range(n_ticks):
         if faults is not None:
             faults.apply(sim)
@@ -283,4 +295,3 @@ def run(controller: Controller, robot: Robot, duration: float, q0, v0=None, cont
         log.tau_applied[k] = sim.data.actuator_force
         if on_tick is not None:
             on_tick(k, sim, log)
-    return log
