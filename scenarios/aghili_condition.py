@@ -35,7 +35,6 @@ then the correlation (Pearson r) of the leakage with δ.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 
 import matplotlib
@@ -43,8 +42,8 @@ import numpy as np
 
 import robots
 from scenarios import wall
-from scenarios.cli.flags import (PLOT_SUFFIXES, add_controller_flags, add_duration_flag, add_solver_flag, output_file,
-                                 parse, positive_float, script_parser)
+from scenarios.cli.flags import (PLOT_SUFFIXES, add_controller_flags, add_duration_flag, add_solver_flag, number_list,
+                                 output_file, parse, positive_float, script_parser)
 from scenarios.cli.output import format_table, mark_undefined, progress, quiet_empty_means, write_json
 from wbc.hybrid import CONTROLLER_NAMES, make_controller
 from wbc.hybrid.laws.projector import decoupling_angle, decoupling_defect, pinv
@@ -239,49 +238,21 @@ def plot(results: dict, path: str) -> None:
     plt.close(fig)
 
 
-def number_list(unit: str, check=None, what: str = "") -> callable:
-    """``type=`` for a comma-separated list of finite numbers (``check(value)`` -> error text or None)."""
-
-    def parse_list(text: str) -> tuple[float, ...]:
-        values = []
-        for item in (s.strip() for s in text.split(",")):
-            try:
-                v = float(item)
-            except ValueError:
-                v = float("nan")
-            why = None if np.isfinite(v) else "not a finite number"
-            if why is None and check is not None:
-                why = check(v)
-            if why:
-                raise argparse.ArgumentTypeError(f"invalid value {item!r} in {text!r}: {why}; need a comma-separated "
-                                                 f"list of {what or 'numbers'} ({unit})")
-            values.append(v)
-        return tuple(dict.fromkeys(values))
-
-    parse_list.__name__ = "list"
-    return parse_list
-
-
-def _angle(v: float) -> str | None:
-    return None if 0.0 <= v < 80.0 else "need 0 <= angle < 80 deg"
-
-
-def _wall(v: float) -> str | None:
-    return None if 1.0 < v < 1.0 + REACH - 0.05 else f"the planar 3R reaches a wall at 1 < x < {1.0 + REACH - 0.05:g} m"
-
-
 def parser():
     ap = script_parser(__doc__)
     add_controller_flags(ap, default="aghili", all_means="qp and every model-based law")
     add_duration_flag(ap, 3.0, "simulated seconds of each of the three paired runs per configuration",
                       note="; the coupling is measured after the 0.5 s settle")
-    ap.add_argument("--angles", type=number_list("deg", _angle, "plane angles"), default=DEFAULT_ANGLES,
+    wall_max = 1.0 + REACH - 0.05  # the planar 3R reaches a wall at 1 < x < wall_max
+    ap.add_argument("--angles", type=number_list(lambda a: 0.0 <= a < 80.0, "plane angles (0 <= angle < 80 deg)"),
+                    default=DEFAULT_ANGLES,
                     metavar="DEG,...", help="the Cartesian arm's plane tilts, from the horizontal (deg, 0 <= a < 80) "
                                             f"(default: {','.join(f'{a:g}' for a in DEFAULT_ANGLES)})")
-    ap.add_argument("--walls", type=number_list("m", _wall, "wall positions x"), default=DEFAULT_WALLS, metavar="X,...",
-                    help=f"the planar 3R's wall positions (m, 1 < x < {1.0 + REACH - 0.05:g}) "
-                         f"(default: {','.join(f'{x:g}' for x in DEFAULT_WALLS)})")
-    ap.add_argument("--heights", type=number_list("m", None, "contact heights z"), default=DEFAULT_HEIGHTS,
+    ap.add_argument("--walls", type=number_list(lambda x: 1.0 < x < wall_max, f"wall positions x the planar 3R "
+                                                f"reaches (m, 1 < x < {wall_max:g})"), default=DEFAULT_WALLS,
+                    metavar="X,...", help=f"the planar 3R's wall positions (m, 1 < x < {wall_max:g}) "
+                                          f"(default: {','.join(f'{x:g}' for x in DEFAULT_WALLS)})")
+    ap.add_argument("--heights", type=number_list(lambda z: True, "contact heights z (m)"), default=DEFAULT_HEIGHTS,
                     metavar="Z,...", help="the contact point's heights on each wall (m; the sine moves ±0.1 m about it) "
                                           f"(default: {','.join(f'{z:g}' for z in DEFAULT_HEIGHTS)})")
     ap.add_argument("--amplitude", type=positive_float("m"), default=AMPLITUDE,

@@ -58,7 +58,8 @@ import numpy as np
 
 import scenarios
 from robots.robot import SURFACE_SOLREF
-from scenarios.cli.flags import nonnegative_float, parse, positive_int, scenario_list, scenario_parser, selected_controllers
+from scenarios.cli.flags import (nonnegative_float, number_list, parse, positive_int, scenario_list, scenario_parser,
+                                 selected_controllers)
 from scenarios.cli.output import format_table, mark_undefined, per_controller_path, progress, quiet_empty_means, write_json
 from scenarios.cli.runs import StudyPlan, execute
 from scenarios.cli.watch import hold_views, watch_factory
@@ -301,23 +302,9 @@ def plot(results: dict, path: str) -> None:
 
 # -- the command line ---------------------------------------------------------------------------------------------
 def ms_list(minimum: float, what: str):
-    """``type=`` for a comma-separated list of milliseconds >= ``minimum``."""
+    """``type=`` for a comma-separated list of milliseconds >= ``minimum`` (sorted, duplicates dropped)."""
+    return number_list(lambda v: v >= minimum, f"{what} (ms, >= {minimum:g})", order="ascending")
 
-    def parse_list(text: str) -> tuple[float, ...]:
-        values = []
-        for item in (s.strip() for s in text.split(",")):
-            try:
-                v = float(item)
-            except ValueError:
-                v = float("nan")
-            if not (math.isfinite(v) and v >= minimum):
-                raise argparse.ArgumentTypeError(f"invalid value {item!r} in {text!r}: need a comma-separated list of "
-                                                 f"{what} (ms, >= {minimum:g})")
-            values.append(v)
-        return tuple(sorted(dict.fromkeys(values)))
-
-    parse_list.__name__ = "list"
-    return parse_list
 
 
 def gain_list(text: str) -> tuple[tuple[float, float], ...]:

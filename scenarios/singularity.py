@@ -23,7 +23,6 @@ give — those two break down at every distance, for that reason.)
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 
 import matplotlib
@@ -32,7 +31,7 @@ import pinocchio as pin
 
 import robots
 from scenarios import wall
-from scenarios.cli.flags import parse, positive_float, scenario_parser, selected_controllers
+from scenarios.cli.flags import number_list, parse, positive_float, scenario_parser, selected_controllers
 from scenarios.cli.output import format_table, mark_undefined, per_controller_path, progress, run_each, write_json
 from scenarios.cli.watch import hold_views, watch_factory
 from wbc.controller import Status
@@ -174,24 +173,13 @@ def plot(results: dict, geom: dict, path: str) -> None:
     plt.close(fig)
 
 
-def number_list(text: str) -> tuple[float, ...]:
-    """``type=`` for ``--distances``: comma-separated finite numbers of metres, 0 <= d < 1."""
-    values = []
-    for item in (s.strip() for s in text.split(",")):
-        try:
-            v = float(item)
-        except ValueError:
-            v = float("nan")
-        if not (np.isfinite(v) and 0.0 <= v < 1.0):
-            raise argparse.ArgumentTypeError(f"invalid value {item!r} in {text!r}: need a comma-separated list of "
-                                             "distances inside the reach (m, 0 <= d < 1)")
-        values.append(v)
-    return tuple(sorted(dict.fromkeys(values), reverse=True))
+
 
 
 def parser():
     ap = scenario_parser(__doc__.splitlines()[0], 2.0, doc=__doc__, settle=wall.SCENARIO.settle, default_controller="all")
-    ap.add_argument("--distances", type=number_list, default=DEFAULT_DISTANCES, metavar="D,...",
+    distances = number_list(lambda d: 0.0 <= d < 1.0, "distances inside the reach (m, 0 <= d < 1)", order="descending")
+    ap.add_argument("--distances", type=distances, default=DEFAULT_DISTANCES, metavar="D,...",
                     help="how far inside the arm's reach the tool's reference is, per run (m, 0 <= d < 1) "
                          f"(default: {','.join(f'{d:g}' for d in DEFAULT_DISTANCES)})")
     ap.add_argument("--amplitude", type=positive_float("m"), default=DEFAULT_AMPLITUDE,

@@ -37,7 +37,8 @@ import matplotlib
 import numpy as np
 
 import scenarios
-from scenarios.cli.flags import finite_float, parse, positive_int, scenario_list, scenario_parser, selected_controllers
+from scenarios.cli.flags import (finite_float, number_list, parse, positive_int, scenario_list, scenario_parser,
+                                 selected_controllers)
 from scenarios.cli.output import format_table, mark_undefined, per_controller_path, progress, quiet_empty_means, write_json
 from scenarios.cli.runs import StudyPlan, execute
 from scenarios.cli.watch import hold_views, watch_factory
@@ -127,7 +128,8 @@ def parser() -> argparse.ArgumentParser:
     ap = scenario_parser(__doc__.splitlines()[0], 2.0, doc=__doc__, settle=0.5, default_controller="all")
     ap.add_argument("--scenario", type=scenario_list(scenarios.names()), default=["wall"], metavar="NAME",
                     help=f"the contact scenario, one of {', '.join(scenarios.names())} (default: wall)")
-    ap.add_argument("--tilts", type=tilt_list, default=DEFAULT_TILTS_DEG, metavar="DEG,...",
+    ap.add_argument("--tilts", type=number_list(lambda a: abs(a) <= 45.0, "tilts (deg, |a| <= 45)"),
+                    default=DEFAULT_TILTS_DEG, metavar="DEG,...",
                     help="tilts of the real surface (deg, |a| <= 45) (default: "
                          f"{','.join(f'{v:g}' for v in DEFAULT_TILTS_DEG)})")
     ap.add_argument("--azimuth", type=finite_float("deg"), default=0.0,
@@ -141,19 +143,7 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
-def tilt_list(text: str) -> tuple[float, ...]:
-    """``type=`` for ``--tilts``: comma-separated angles (deg, |a| <= 45)."""
-    values = []
-    for item in (s.strip() for s in text.split(",")):
-        try:
-            v = float(item)
-        except ValueError:
-            v = float("nan")
-        if not (math.isfinite(v) and abs(v) <= 45.0):
-            raise argparse.ArgumentTypeError(f"invalid value {item!r} in {text!r}: need a comma-separated list of tilts "
-                                             "(deg, |a| <= 45)")
-        values.append(v)
-    return tuple(dict.fromkeys(values))
+
 
 
 def plot(results: dict, path: str) -> None:

@@ -4,7 +4,7 @@ and what is allowed; exit status 2).
 
 A script builds its parser with ``script_parser`` (or ``scenario_parser``: the standard flags of a contact
 scenario), adds its own flags with the ``type=`` checks below (one per kind of value: ``duration``,
-``positive_float``, ``positive_int``, ``controllers``, ``scenario_list``, ``solver_name``, ``output_file``,
+``positive_float``, ``positive_int``, ``number_list``, ``controllers``, ``scenario_list``, ``solver_name``, ``output_file``,
 ``output_folder``, ``existing_folder``, ``host_name``), and parses with ``parse``, which also runs the checks
 that involve several flags and then creates the output folders (``OUTPUT_RULE``), all before the first run.
 """
@@ -93,6 +93,29 @@ def _bounded_float(ok: Callable[[float], bool], allowed: str) -> Callable[[str],
 
     check.__name__ = "number"
     return check
+
+
+def number_list(ok: Callable[[float], bool], allowed: str, order: str = "given"
+                ) -> Callable[[str], tuple[float, ...]]:
+    """``type=`` for a comma-separated list of finite numbers that each pass ``ok``, duplicates dropped, in the
+    order given, ``"ascending"`` or ``"descending"``; ``allowed`` names them and their range, e.g. ``"tilts (deg,
+    |a| <= 45)"`` (the error: ``invalid value ITEM in TEXT: need a comma-separated list of ALLOWED``)."""
+    if order not in ("given", "ascending", "descending"):
+        raise ValueError(f"order must be 'given', 'ascending' or 'descending', got {order!r}")
+
+    def parse_list(text: str) -> tuple[float, ...]:
+        values = []
+        for item in (s.strip() for s in text.split(",")):
+            value = _finite(item)
+            if value is None or not ok(value):
+                raise argparse.ArgumentTypeError(f"invalid value {item!r} in {text!r}: need a comma-separated list "
+                                                 f"of {allowed}")
+            values.append(value)
+        unique = tuple(dict.fromkeys(values))
+        return unique if order == "given" else tuple(sorted(unique, reverse=order == "descending"))
+
+    parse_list.__name__ = "list"
+    return parse_list
 
 
 def positive_int(text: str) -> int:
