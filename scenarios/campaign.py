@@ -64,11 +64,12 @@ import scenarios
 from scenarios.cli.flags import (add_solver_flag, controllers, duration, finish, nonnegative_float, output_folder,
                                  positive_float, positive_int, scenario_list, script_parser)
 from scenarios.cli.output import blank_after_settle, progress, quiet_empty_means
+from scenarios.cli.runs import refusals
 from wbc.campaign import (BackendError, CampaignInterrupted, Job, JobOutput, LocalPool, RayCluster, RecordStore, Serial,
                           default_workers, expand, markdown_tables, run, summarize)
 from wbc.campaign.plots import box_plots, size_plots, stability_maps
 from wbc.campaign.records import dumps
-from wbc.hybrid import CONTROLLER_NAMES, TOOL_CONTACT, make_controller, variants
+from wbc.hybrid import CONTROLLER_NAMES, TOOL_CONTACT, variants
 from wbc.hybrid.scenario import ContactScenario, Variant
 from wbc.hybrid.variants import DrawContext
 from wbc.simulation import metrics as sim_metrics
@@ -361,13 +362,8 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
     contexts, runnable, refused = {}, {}, {}
     for name in args.scenarios:
         contexts[name], task = scenario_context(name, args.duration)
-        runnable[name], refused[name] = [], {}
-        for c in args.controllers.names:
-            try:
-                make_controller(c, task, solver=args.solver)
-                runnable[name].append(c)
-            except ValueError as exc:  # a law that cannot express the scenario says so at construction
-                refused[name][c] = str(exc)
+        refused[name] = refusals(args.controllers.names, task, args.solver)
+        runnable[name] = [c for c in args.controllers.names if c not in refused[name]]
 
     def draw(scenario: str, variant: str, sample: int, seed: int) -> dict:
         return variants.draw(variant, sample, seed, contexts[scenario])

@@ -31,9 +31,9 @@ from typing import Mapping
 import scenarios
 from scenarios.cli.flags import parse, positive_int, scenario_list, scenario_parser, selected_controllers
 from scenarios.cli.output import format_table, mark_undefined, progress, quiet_empty_means, write_json
-from scenarios.cli.runs import StudyPlan, execute
+from scenarios.cli.runs import StudyPlan, execute, refusals
 from wbc.campaign import Job, default_workers
-from wbc.hybrid import CONTROLLER_NAMES, make_controller
+from wbc.hybrid import CONTROLLER_NAMES
 from wbc.hybrid.scenario import COUPLING_COLUMNS, Variant
 
 METRICS = ("force_rms_N", "motion_rms_m", "effort_Nm2s", "peak_torque_Nm", "contact_loss", "failed_ticks")
@@ -76,12 +76,7 @@ def plan(names, scenario_name: str = "wipe", duration: float = 5.0, solver: str 
     them into both tables and the split (what --json writes)."""
     scenario = scenarios.load(scenario_name)
     _, task, _ = scenario.build(Variant(), duration)
-    refused = {}
-    for name in names:
-        try:
-            make_controller(name, task, solver=solver)
-        except ValueError as exc:
-            refused[name] = str(exc)
+    refused = refusals(names, task, solver)
     ran = [n for n in names if n not in refused]
     ways = [(n, False) for n in ran] + [(n, True) for n in ran if n != "qp"]
     jobs = [Job(scenario_name, n, f"{'friction' if fr else 'frictionless'}_{run}", i, 0, {"law_friction": fr, "run": run})

@@ -61,10 +61,10 @@ from robots.robot import SURFACE_SOLREF
 from scenarios.cli.flags import (nonnegative_float, number_list, parse, positive_int, scenario_list, scenario_parser,
                                  selected_controllers)
 from scenarios.cli.output import format_table, mark_undefined, per_controller_path, progress, quiet_empty_means, write_json
-from scenarios.cli.runs import StudyPlan, execute
+from scenarios.cli.runs import StudyPlan, execute, refusals
 from scenarios.cli.watch import hold_views, watch_factory
 from wbc.campaign import Job, default_workers
-from wbc.hybrid import CONTROLLER_NAMES, TOOL_CONTACT, make_controller
+from wbc.hybrid import CONTROLLER_NAMES, TOOL_CONTACT
 from wbc.hybrid.measurement_delay import delay_ticks
 from wbc.hybrid.scenario import FORCE_KI, FORCE_KP, ContactScenario, Variant
 from wbc.simulation import metrics
@@ -375,12 +375,7 @@ def plan(names, scenario_name: str, duration: float, periods_ms, delays_ms, time
     --json writes); ``watch(label)`` -> a ``watch`` factory for the live view / replay of a run (serial only)."""
     scenario = scenarios.load(scenario_name)
     _, task, _ = scenario.build(Variant(), duration)
-    refused = {}
-    for name in names:
-        try:
-            make_controller(name, task, solver=solver)
-        except ValueError as exc:
-            refused[name] = str(exc)
+    refused = refusals(names, task, solver)
     periods, delays, timeconsts = (tuple(1e-3 * v for v in xs) for xs in (periods_ms, delays_ms, timeconsts_ms))
     labels = {g: f"{g[0]:g}:{g[1]:g}" for g in gains}
     layout = {labels[g]: {m: map_cells(m, periods, delays, timeconsts, g) for m in maps} for g in gains}

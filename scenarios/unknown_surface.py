@@ -40,10 +40,10 @@ import scenarios
 from scenarios.cli.flags import (finite_float, number_list, parse, positive_int, scenario_list, scenario_parser,
                                  selected_controllers)
 from scenarios.cli.output import format_table, mark_undefined, per_controller_path, progress, quiet_empty_means, write_json
-from scenarios.cli.runs import StudyPlan, execute
+from scenarios.cli.runs import StudyPlan, execute, refusals
 from scenarios.cli.watch import hold_views, watch_factory
 from wbc.campaign import Job, default_workers
-from wbc.hybrid import CONTROLLER_NAMES, TOOL_CONTACT, make_controller
+from wbc.hybrid import CONTROLLER_NAMES, TOOL_CONTACT
 from wbc.hybrid.scenario import Variant
 from wbc.hybrid.surface_estimate import angle_between
 from wbc.simulation import metrics
@@ -177,12 +177,7 @@ def plan(names, scenario_name: str, duration: float, tilts, solver: str = "proxs
     --json writes); ``watch(label)`` -> a ``watch`` factory for the live view / replay of a run (serial only)."""
     scenario = scenarios.load(scenario_name)
     _, task, _ = scenario.build(Variant(), duration)
-    refused = {}
-    for name in names:
-        try:
-            make_controller(name, task, solver=solver)
-        except ValueError as exc:
-            refused[name] = str(exc)
+    refused = refusals(names, task, solver)
     points = [(t, mode) for t in tilts for mode in MODES]
     jobs = [Job(scenario_name, name, f"tilt{t:g}_{mode}", i, 0, {"tilt_deg": t, "estimate": mode == "estimate"})
             for i, (t, mode) in enumerate(points) for name in names if name not in refused]

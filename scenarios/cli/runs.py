@@ -14,6 +14,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 from scenarios.cli.output import progress
 from wbc.campaign import Job, LocalPool, Serial
+from wbc.hybrid import make_controller
 
 
 @dataclass
@@ -36,6 +37,18 @@ class Dispatch:
 
     def __call__(self, job: Job) -> Any:
         return self.runners[int(job.scenario)](Job(**job.params["job"]))
+
+
+def refusals(names: Sequence[str], task, solver: str = "proxsuite") -> dict[str, str]:
+    """The controllers among ``names`` that cannot express ``task`` (a ``HybridTask``): name -> the reason
+    ``make_controller`` gives when it refuses (a law that cannot pose a scenario says so at construction)."""
+    refused = {}
+    for name in names:
+        try:
+            make_controller(name, task, solver=solver)
+        except ValueError as exc:
+            refused[name] = str(exc)
+    return refused
 
 
 def execute(plans: Sequence[StudyPlan], workers: int | None = None, serial: bool = False,
