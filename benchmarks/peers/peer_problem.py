@@ -18,6 +18,7 @@ into the output's meta).
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import re
@@ -181,6 +182,22 @@ def whole_number(parser: Any, flag: str, text: str, minimum: int) -> int:
     if value < minimum:
         parser.error(f"argument {flag}: invalid value {text!r}: need a whole number >= {minimum}")
     return value
+
+
+def peer_command_line(doc: str, argv: list[str] | None) -> tuple[argparse.Namespace, int, int | None]:
+    """The command line every peer script takes, ``CASE OUTPUT.npz [--warmup N] [--ticks N]``, checked (a bad
+    value exits 2 naming the flag): (args, warm-up ticks, timed ticks or None for every state)."""
+    ap = argparse.ArgumentParser(description=doc.strip(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("case")
+    ap.add_argument("output")
+    ap.add_argument("--warmup", default="200", help="untimed ticks first, >= 0 (default: %(default)s)")
+    ap.add_argument("--ticks", default=None, help="timed ticks, >= 1 (default: every state)")
+    args = ap.parse_args(argv)
+    warmup = whole_number(ap, "--warmup", args.warmup, 0)
+    ticks = whole_number(ap, "--ticks", args.ticks, 1) if args.ticks is not None else None
+    if not args.output.endswith(".npz"):
+        ap.error(f"argument output: invalid value {args.output!r}: need a file name ending in .npz")
+    return args, warmup, ticks
 
 
 def timing_summary(seconds: np.ndarray) -> dict[str, float]:

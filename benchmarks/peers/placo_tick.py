@@ -36,7 +36,6 @@ OUT.npz: ``tau`` (N x na), ``qdd`` (N x nv), ``forces`` (N x nλ, each contact's
 
 from __future__ import annotations
 
-import argparse
 import platform
 import sys
 
@@ -44,8 +43,8 @@ import numpy as np
 import pinocchio as pin  # PlaCo's venv: pin 3.8
 import placo
 
-from peer_problem import (UNSUPPORTED, Case, Translation, Unsupported, clock, is_table, load_case, remove, save,
-                          temporary_urdf, timing_summary, uniform, urdf_with_locked_joints_fixed, whole_number)
+from peer_problem import (UNSUPPORTED, Case, Translation, Unsupported, clock, is_table, load_case, peer_command_line,
+                          remove, save, temporary_urdf, timing_summary, uniform, urdf_with_locked_joints_fixed)
 
 PLACO_VERSION = "0.10.2"
 
@@ -234,16 +233,7 @@ class PlacoPeer:
 
 def main(argv: list[str] | None = None) -> int:
     """Run (see the module docstring); returns the exit status."""
-    ap = argparse.ArgumentParser(description=__doc__.strip(), formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("case")
-    ap.add_argument("output")
-    ap.add_argument("--warmup", default="200", help="untimed ticks first, >= 0 (default: %(default)s)")
-    ap.add_argument("--ticks", default=None, help="timed ticks, >= 1 (default: every state)")
-    args = ap.parse_args(argv)
-    warmup = whole_number(ap, "--warmup", args.warmup, 0)
-    ticks = whole_number(ap, "--ticks", args.ticks, 1) if args.ticks is not None else None
-    if not args.output.endswith(".npz"):
-        ap.error(f"argument output: invalid value {args.output!r}: need a file name ending in .npz")
+    args, warmup, ticks = peer_command_line(__doc__, argv)
     try:
         case = load_case(args.case)
         peer = PlacoPeer(case)

@@ -42,15 +42,14 @@ basis components; a sole's corner forces in the sole frame), ``ok`` (N), the tim
 
 from __future__ import annotations
 
-import argparse
 import platform
 import sys
 import warnings
 
 import numpy as np
 
-from peer_problem import (UNSUPPORTED, Case, Translation, Unsupported, clock, is_table, load_case, save, timing_summary,
-                          whole_number)
+from peer_problem import (UNSUPPORTED, Case, Translation, Unsupported, clock, is_table, load_case, peer_command_line,
+                          save, timing_summary)
 
 warnings.filterwarnings("ignore", category=RuntimeWarning)  # boost.python: "to-Python converter already registered"
 import pinocchio as pin  # noqa: E402 (after the warning filter)
@@ -302,16 +301,7 @@ class TsidPeer:
 
 def main(argv: list[str] | None = None) -> int:
     """Run (see the module docstring); returns the exit status."""
-    ap = argparse.ArgumentParser(description=__doc__.strip(), formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("case")
-    ap.add_argument("output")
-    ap.add_argument("--warmup", default="200", help="untimed ticks first, >= 0 (default: %(default)s)")
-    ap.add_argument("--ticks", default=None, help="timed ticks, >= 1 (default: every state)")
-    args = ap.parse_args(argv)
-    warmup = whole_number(ap, "--warmup", args.warmup, 0)
-    ticks = whole_number(ap, "--ticks", args.ticks, 1) if args.ticks is not None else None
-    if not args.output.endswith(".npz"):
-        ap.error(f"argument output: invalid value {args.output!r}: need a file name ending in .npz")
+    args, warmup, ticks = peer_command_line(__doc__, argv)
     try:
         case = load_case(args.case)
         peer = TsidPeer(case)
