@@ -11,21 +11,10 @@ import argparse
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from scenarios.cli.flags import output_folder, positive_int, solver_list
+from scenarios.cli.flags import nonnegative_int, output_folder, positive_int, solver_list
 
 FORMULATIONS = ("full", "eliminated")  # τ kept in the QP / τ eliminated (QPController(eliminate_torques=...))
 PATHS = ("python", "native")  # the pure-Python tick / the compiled one (QPController(path="native"))
-
-
-def nonnegative_int(text: str) -> int:
-    """``type=`` for a whole number >= 0."""
-    try:
-        value = int(text)
-    except (TypeError, ValueError):
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: need a whole number >= 0")
-    return value
 
 
 def name_list(known: Iterable[str], what: str, all_means: str | None = None) -> Callable[[str], list[str]]:

@@ -61,8 +61,8 @@ from typing import Mapping
 import numpy as np
 
 import scenarios
-from scenarios.cli.flags import (add_solver_flag, controllers, duration, finish, nonnegative_float, output_folder,
-                                 positive_float, positive_int, scenario_list, script_parser)
+from scenarios.cli.flags import (add_solver_flag, controllers, duration, finish, nonnegative_float, nonnegative_int,
+                                 output_folder, positive_float, positive_int, scenario_list, script_parser)
 from scenarios.cli.output import blank_after_settle, progress, quiet_empty_means
 from scenarios.cli.runs import refusals
 from wbc.campaign import (BackendError, CampaignInterrupted, Job, JobOutput, LocalPool, RayCluster, RecordStore, Serial,
@@ -207,17 +207,6 @@ def outcomes(lost_above: float, chatter_above: float, motion_above: float) -> di
 
 
 # -- the command line -------------------------------------------------------------------------------------
-def nonnegative_int(text: str) -> int:
-    """``type=`` for a whole number >= 0."""
-    try:
-        value = int(text)
-    except (TypeError, ValueError):
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: need a whole number >= 0")
-    return value
-
-
 def variant_name(text: str) -> str:
     """``type=`` for a variant: a family of ``wbc.hybrid.variants`` or several joined by '+'."""
     try:

@@ -4,8 +4,8 @@ and what is allowed; exit status 2).
 
 A script builds its parser with ``script_parser`` (or ``scenario_parser``: the standard flags of a contact
 scenario), adds its own flags with the ``type=`` checks below (one per kind of value: ``duration``,
-``positive_float``, ``positive_int``, ``number_list``, ``controllers``, ``scenario_list``, ``solver_name``, ``output_file``,
-``output_folder``, ``existing_folder``, ``host_name``), and parses with ``parse``, which also runs the checks
+``positive_float``, ``positive_int``, ``nonnegative_int``, ``number_list``, ``controllers``, ``scenario_list``,
+``solver_name``, ``output_file``, ``output_folder``, ``existing_folder``, ``host_name``), and parses with ``parse``, which also runs the checks
 that involve several flags and then creates the output folders (``OUTPUT_RULE``), all before the first run.
 """
 
@@ -126,6 +126,17 @@ def positive_int(text: str) -> int:
         value = 0
     if value < 1:
         raise argparse.ArgumentTypeError(f"invalid value {text!r}: need a whole number >= 1")
+    return value
+
+
+def nonnegative_int(text: str) -> int:
+    """``type=`` for a whole number >= 0."""
+    try:
+        value = int(text)
+    except (TypeError, ValueError):
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: need a whole number >= 0")
     return value
 
 
