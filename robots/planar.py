@@ -60,7 +60,17 @@ def planar_mjcf(lengths, masses, tool_radius: float, timestep: float = SIM_TIMES
 def build_planar(name: str, lengths, masses, q0, tool_radius: float = 0.02,
                  surfaces: tuple[Surface, ...] = (), torque_limit: float = 200.0, gravity: bool = True) -> Robot:
     """Build a planar arm as a ``Robot``; both models come from :func:`planar_mjcf` (``gravity``: see there)."""
-    xml = planar_mjcf(lengths, masses, tool_radius, gravity=gravity)
+    n = len(lengths)
+    return robot_from_mjcf(name, planar_mjcf(lengths, masses, tool_radius, gravity=gravity), q0, np.full(n, -np.pi),
+                           np.full(n, np.pi), np.full(n, float(torque_limit)), tool_radius, surfaces, gravity)
+
+
+def robot_from_mjcf(name: str, xml: str, q0, lower, upper, torque_limits, tool_radius: float,
+                    surfaces: tuple[Surface, ...], gravity: bool) -> Robot:
+    """A planar chain in the x-z plane as a ``Robot``, both models from one MJCF text ``xml`` (joints ``joint1``,
+    ``joint2``, ..., a ``tool`` site and a ``tool_tip`` sphere): pinocchio's position limits ``lower``/``upper``
+    (rad or m), effort limits ``torque_limits`` (N m or N, one per joint, also MuJoCo's motor ranges),
+    velocity limits 10 (rad/s or m/s); MuJoCo gets the ``surfaces``, and only the tool tip collides."""
     with tempfile.NamedTemporaryFile("w", suffix=".xml", delete=False) as f:
         f.write(xml)
     try:
@@ -68,13 +78,13 @@ def build_planar(name: str, lengths, masses, q0, tool_radius: float = 0.02,
     finally:
         os.unlink(f.name)
     model.gravity.linear = np.array([0.0, 0.0, -GRAVITY if gravity else 0.0])
-    n = len(lengths)
+    limits = np.asarray(torque_limits, dtype=float)
+    n = limits.size
     joint_names = tuple(f"joint{i}" for i in range(1, n + 1))
-    limits = np.full(n, float(torque_limit))
     model.effortLimit = limits.copy()
     model.velocityLimit = np.full(n, 10.0)
-    model.lowerPositionLimit = np.full(n, -np.pi)
-    model.upperPositionLimit = np.full(n, np.pi)
+    model.lowerPositionLimit = np.asarray(lower, dtype=float)
+    model.upperPositionLimit = np.asarray(upper, dtype=float)
     spec = mujoco.MjSpec.from_string(xml)
     only_contact_geoms_collide(spec, ("tool_tip",))
     add_surfaces(spec, tuple(surfaces))

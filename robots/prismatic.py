@@ -29,16 +29,12 @@ revolute joint and N for the prismatic ones.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
-import pinocchio as pin
 
-from robots.planar import GRAVITY, SIM_TIMESTEP
-from robots.robot import Robot, add_motors, add_surfaces, only_contact_geoms_collide
+from robots.planar import GRAVITY, SIM_TIMESTEP, robot_from_mjcf
+from robots.robot import Robot
 from robots.scene import Surface
 
 
@@ -108,36 +104,15 @@ def chain_mjcf(name: str, links: tuple[Link, ...], tool_pos: tuple[float, float,
 
 def build_chain(name: str, links: tuple[Link, ...], tool_pos, q0, lower, upper, torque_limits, tool_radius: float,
                 surfaces: tuple[Surface, ...], gravity: bool) -> Robot:
-    """A planar chain as a ``Robot``: both models from :func:`chain_mjcf`; pinocchio's position limits
-    ``lower``/``upper`` (rad or m), effort limits ``torque_limits`` (N m or N), velocity limits 10 (rad/s or m/s)."""
+    """A planar chain as a ``Robot``: both models from :func:`chain_mjcf` (``robots.planar.robot_from_mjcf``);
+    pinocchio's position limits ``lower``/``upper`` (rad or m), effort limits ``torque_limits`` (N m or N),
+    velocity limits 10 (rad/s or m/s); ``q0`` must lie within the position limits."""
     xml = chain_mjcf(name, links, tool_pos, tool_radius, gravity=gravity)
-    with tempfile.NamedTemporaryFile("w", suffix=".xml", delete=False) as f:
-        f.write(xml)
-    try:
-        model = pin.buildModelFromMJCF(f.name)
-    finally:
-        os.unlink(f.name)
-    model.gravity.linear = np.array([0.0, 0.0, -GRAVITY if gravity else 0.0])
-    n = len(links)
-    joint_names = tuple(f"joint{i}" for i in range(1, n + 1))
-    limits = np.asarray(torque_limits, dtype=float)
-    model.effortLimit = limits.copy()
-    model.velocityLimit = np.full(n, 10.0)
-    model.lowerPositionLimit = np.asarray(lower, dtype=float)
-    model.upperPositionLimit = np.asarray(upper, dtype=float)
-    spec = mujoco.MjSpec.from_string(xml)
-    only_contact_geoms_collide(spec, ("tool_tip",))
-    add_surfaces(spec, tuple(surfaces))
-    add_motors(spec, joint_names, limits)
-    mj_model = spec.compile()
-    q0 = np.asarray(q0, dtype=float)
-    if q0.shape != (n,):
-        raise ValueError(f"q0 must have {n} entries, got {q0.shape}")
+    robot = robot_from_mjcf(name, xml, q0, lower, upper, torque_limits, tool_radius, surfaces, gravity)
+    model, q0 = robot.model, robot.q0
     if np.any(q0 < model.lowerPositionLimit) or np.any(q0 > model.upperPositionLimit):
         raise ValueError(f"q0 = {q0} is outside the joint limits [{model.lowerPositionLimit}, {model.upperPositionLimit}]")
-    return Robot(name=name, model=model, mj_model=mj_model, q0=q0, tool_frame="tool", tool_radius=tool_radius,
-                 contact_frames=("tool",), contact_geoms=("tool_tip",), surfaces=tuple(surfaces),
-                 torque_limits=limits, source=xml, plane=(0, 2), joint_names=joint_names)
+    return robot
 
 
 def _rod_inertia(m: float, L: float) -> tuple[float, float, float]:
