@@ -8,32 +8,13 @@ whose checks these reuse).
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from pathlib import Path
 
-from scenarios.cli.flags import nonnegative_int, output_folder, positive_int, solver_list
+from scenarios.cli.flags import name_list, nonnegative_int, output_folder, positive_int, solver_list
 
 FORMULATIONS = ("full", "eliminated")  # τ kept in the QP / τ eliminated (QPController(eliminate_torques=...))
 PATHS = ("python", "native")  # the pure-Python tick / the compiled one (QPController(path="native"))
-
-
-def name_list(known: Iterable[str], what: str, all_means: str | None = None) -> Callable[[str], list[str]]:
-    """``type=`` for a comma-separated list of names among ``known`` (or ``all``: every one of them)."""
-    known = tuple(known)
-
-    def check(text: str) -> list[str]:
-        if text.strip() == "all":
-            return list(known)
-        names = list(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
-        unknown = [n for n in names if n not in known]
-        if unknown or not names:
-            raise argparse.ArgumentTypeError(
-                f"invalid value {text!r}: unknown {what} {(unknown[0] if unknown else text)!r}; need a comma-separated "
-                f"list of {', '.join(known)}, or 'all'{f' ({all_means})' if all_means else ''}")
-        return names
-
-    check.__name__ = what
-    return check
 
 
 def add_ticks(p: argparse.ArgumentParser, default: int, what: str = "recorded ticks replayed per case") -> None:

@@ -65,7 +65,7 @@ from robots.robot import Robot
 from scenarios import load as load_scenario
 from scenarios import humanoid, make_break, quadruped, singularity
 from scenarios.cli.flags import (PLOT_SUFFIXES, add_controller_flags, add_output_flags, add_solver_flag, duration,
-                                 output_file, parse, script_parser, selected_controllers)
+                                 name_list, output_file, parse, script_parser, selected_controllers)
 from scenarios.cli.output import format_table, per_controller_path, progress, write_json
 from wbc.controller import GOOD_STATUSES, ControlResult, Controller, Status
 from wbc.hybrid import CONTROLLER_NAMES, TOOL_CONTACT, make_controller
@@ -432,23 +432,6 @@ def run_one(scenario: str, fault: str | None, name: str, run_length: float | Non
 
 
 # -- the command line ------------------------------------------------------------------------------------
-def names_type(known: tuple[str, ...], what: str) -> Callable[[str], list[str]]:
-    """``type=`` for ``all`` or a comma-separated list of ``known`` names."""
-
-    def check(text: str) -> list[str]:
-        if text.strip() == "all":
-            return list(known)
-        chosen = list(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
-        unknown = [n for n in chosen if n not in known]
-        if unknown or not chosen:
-            raise argparse.ArgumentTypeError(f"unknown {what} {(unknown[0] if unknown else text)!r}; choose from "
-                                             f"{', '.join(known)}, a comma-separated list of them, or 'all'")
-        return chosen
-
-    check.__name__ = what
-    return check
-
-
 def parser() -> argparse.ArgumentParser:
     p = script_parser(__doc__)
     add_controller_flags(p)
@@ -456,10 +439,10 @@ def parser() -> argparse.ArgumentParser:
                    help="simulated seconds of every run; it must end at least "
                         f"{MIN_TAIL:g} s after the latest fault (default: each scenario's own: "
                         + ", ".join(f"{s} {TIMING[s][1]:g} s" for s in SCENARIOS) + ")")
-    p.add_argument("--fault", type=names_type(ARM_FAULTS, "fault"), default=list(ARM_FAULTS), metavar="NAME|all",
+    p.add_argument("--fault", type=name_list(ARM_FAULTS, "fault"), default=list(ARM_FAULTS), metavar="NAME|all",
                    help=f"the faults to inject: {', '.join(ARM_FAULTS)}; a comma-separated list of them, or 'all' "
                         f"(the legged scenarios run {' and '.join(LEGGED_FAULTS)} only) (default: all)")
-    p.add_argument("--scenario", type=names_type(SCENARIOS, "scenario"), default=list(SCENARIOS), metavar="NAME|all",
+    p.add_argument("--scenario", type=name_list(SCENARIOS, "scenario"), default=list(SCENARIOS), metavar="NAME|all",
                    help=f"the scenarios: {', '.join(SCENARIOS)}; a comma-separated list of them, or 'all' "
                         "(default: all)")
     add_output_flags(p, plot=False, record=False, several="one file per run: PATH_<scenario>_<fault>_<controller>{suffix}")

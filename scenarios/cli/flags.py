@@ -4,9 +4,10 @@ and what is allowed; exit status 2).
 
 A script builds its parser with ``script_parser`` (or ``scenario_parser``: the standard flags of a contact
 scenario), adds its own flags with the ``type=`` checks below (one per kind of value: ``duration``,
-``positive_float``, ``positive_int``, ``nonnegative_int``, ``number_list``, ``controllers``, ``scenario_list``,
-``solver_name``, ``output_file``, ``output_folder``, ``existing_folder``, ``host_name``), and parses with ``parse``, which also runs the checks
-that involve several flags and then creates the output folders (``OUTPUT_RULE``), all before the first run.
+``positive_float``, ``positive_int``, ``nonnegative_int``, ``number_list``, ``name_list``, ``controllers``,
+``scenario_list``, ``solver_name``, ``output_file``, ``output_folder``, ``existing_folder``, ``host_name``), and
+parses with ``parse``, which also runs the checks that involve several flags and then creates the output folders
+(``OUTPUT_RULE``), all before the first run.
 """
 
 from __future__ import annotations
@@ -177,6 +178,25 @@ def controllers(known: Iterable[str] = CONTROLLER_NAMES, compared: Iterable[str]
         return selection
 
     check.__name__ = "controller"
+    return check
+
+
+def name_list(known: Iterable[str], what: str, all_means: str | None = None) -> Callable[[str], list[str]]:
+    """``type=`` for a comma-separated list of names among ``known`` (or ``all``: every one of them)."""
+    known = tuple(known)
+
+    def check(text: str) -> list[str]:
+        if text.strip() == "all":
+            return list(known)
+        names = list(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+        unknown = [n for n in names if n not in known]
+        if unknown or not names:
+            raise argparse.ArgumentTypeError(
+                f"invalid value {text!r}: unknown {what} {(unknown[0] if unknown else text)!r}; need a comma-separated "
+                f"list of {', '.join(known)}, or 'all'{f' ({all_means})' if all_means else ''}")
+        return names
+
+    check.__name__ = what
     return check
 
 
