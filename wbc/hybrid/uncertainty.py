@@ -149,9 +149,13 @@ class ForceSensorErrors(Controller):
         """The readings the wrapped controller sees (None stays None)."""
         if not measured_forces:
             return measured_forces
-        return {k: np.asarray(f, dtype=float) + self.bias + (self._rng.normal(0.0, self.noise_std, 3)
-                                                              if self.noise_std > 0 else 0.0)
-                for k, f in measured_forces.items()}
+        return {k: self.reading(f, self.noise_std, self.bias) for k, f in measured_forces.items()}
+
+    def reading(self, force, noise_std: float, bias) -> np.ndarray:
+        """One reading of ``force`` (WORLD, N): ``force + bias + noise``, the noise (std ``noise_std`` N per
+        component) drawn from this sensor's generator only when ``noise_std`` > 0."""
+        noise = self._rng.normal(0.0, noise_std, 3) if noise_std > 0 else 0.0
+        return np.asarray(force, dtype=float) + bias + noise
 
     def compute(self, q, v, t: float = 0.0, measured_forces=None) -> ControlResult:
         return self.inner.compute(q, v, t, self.corrupt(measured_forces))
@@ -211,7 +215,7 @@ class SensorFault:
 class ForceSensorFaults(ForceSensorErrors):
     """``controller`` behind a force sensor that fails on a schedule (``SensorFault``): each tick, the readings
     of the faults active at the tick's time t go through, in the order of the signal chain, the transducer's
-    noise and bias (``ForceSensorErrors.corrupt``, the noise from ``np.random.default_rng(seed)``), the range
+    noise and bias (``ForceSensorErrors.reading``, the noise from ``np.random.default_rng(seed)``), the range
     (saturation), then the output stage (stuck, zero, dropout).  Outside every window the readings pass
     unchanged.  Without measurements (no force sensor in the loop) it changes nothing.  ``reset`` restarts the
     noise sequence and forgets the stuck values."""
@@ -241,9 +245,11 @@ class ForceSensorFaults(ForceSensorErrors):
                 continue
             noise = [f.value for _, f in active if f.kind == "noise" and f.applies_to(name)]
             bias = [f.bias for _, f in active if f.kind == "bias" and f.applies_to(name)]
-            self.noise_std = float(np.sqrt(np.sum(np.square(noise)))) if noise else 0.0
-            self.bias = np.sum(bias, axis=0) if bias else np.zeros(3)
-            f_read = self.corrupt({name: value})[name] if (noise or bias) else value
+            if noise or bias:
+                noise_std = float(np.sqrt(np.sum(np.square(noise)))) if noise else 0.0
+                f_read = self.reading(value, noise_std, np.sum(bias, axis=0) if bias else np.zeros(3))
+            else:
+                f_read = value
             for i, f in sorted(active, key=lambda item: ("saturation", "stuck", "zero", "dropout",
                                                           "noise", "bias").index(item[1].kind)):
                 if not f.applies_to(name):
