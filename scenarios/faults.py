@@ -67,7 +67,7 @@ from scenarios import humanoid, make_break, quadruped, singularity
 from scenarios.cli.flags import (PLOT_SUFFIXES, add_controller_flags, add_output_flags, add_solver_flag, duration,
                                  name_list, output_file, parse, script_parser, selected_controllers)
 from scenarios.cli.output import format_table, per_controller_path, progress, write_json
-from wbc.controller import GOOD_STATUSES, ControlResult, Controller, Status
+from wbc.controller import GOOD_STATUSES, ControlResult, Controller, ControllerWrapper, Status
 from wbc.hybrid import CONTROLLER_NAMES, TOOL_CONTACT, make_controller
 from wbc.hybrid.scenario import ContactScenario, Variant
 from wbc.hybrid.uncertainty import ForceSensorFaults, SensorFault
@@ -121,7 +121,7 @@ NOT_APPLICABLE: dict[str, Callable[[str, str], str | None]] = {
 }
 
 
-class CampaignGuard(Controller):
+class CampaignGuard(ControllerWrapper):
     """The outermost layer of a campaign run: ``controller``'s ``compute`` guarded once more — an exception that
     escapes it is counted (``exceptions``, ``first_exception``) and the tick gets the safe torque
     (``Status.INTERNAL_ERROR``), so that the campaign goes on (``wbc.Controller.compute`` never raises: the
@@ -129,9 +129,7 @@ class CampaignGuard(Controller):
     tick (``messages``: a ``RunLog`` keeps the statuses, not the messages)."""
 
     def __init__(self, controller: Controller, since: float):
-        super().__init__(controller.model, controller.torque_limits)
-        self.inner = controller
-        self.name, self.path = controller.name, controller.path
+        super().__init__(controller)
         self.since = float(since)
         self.exceptions, self.first_exception = 0, ""
         self.messages: dict[str, str] = {}
@@ -154,11 +152,6 @@ class CampaignGuard(Controller):
             self.messages.setdefault(result.status.value, result.message)
         return result
 
-    def _compute(self, q, v, t, measured) -> ControlResult:  # not reached: ``compute`` hands on whole ticks
-        return self.inner.compute(q, v, t, measured)
-
-    def reset(self) -> None:
-        self.inner.reset()
 
 
 @dataclass

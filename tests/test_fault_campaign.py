@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from scenarios import faults
+from wbc.hybrid.measurement_delay import MeasurementDelay
 from wbc.hybrid.uncertainty import ForceSensorFaults, SensorFault
 from wbc.monitor import MonitorStatus
 from wbc.simulation.faults import FaultSchedule, SurfaceRemoval, SurfaceShift, TorqueDerating
@@ -184,7 +185,7 @@ def test_recovering_from_an_episode_keeps_the_plan_and_forgets_the_integrators()
     for t in force_tasks:
         t.integral[:] = 1.0
     log_before = list(switch.phase_log)
-    switch.recover()
+    MeasurementDelay(switch, 2).recover()  # a wrapper recovers as the controller it wraps
     assert switch.in_contact and switch.phase_log == log_before
     assert force_tasks and all(np.all(t.integral == 0.0) for t in force_tasks)
     switch.reset()

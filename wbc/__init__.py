@@ -28,8 +28,9 @@ if _os.environ.get("WBC_DETERMINISTIC", "1") != "0" and "proxsuite" not in _sys.
     _shim.has_AVX512F = _shim.has_AVX2 = lambda: False
     _sys.modules["proxsuite.instructionset"] = _shim
 
-from wbc.controller import ControlResult, Controller, Status  # noqa: E402 (after the proxsuite build choice)
+from wbc.controller import (ControlResult, Controller, ControllerWrapper,  # noqa: E402 (after the build choice)
+                            Status)
 from wbc.qp_controller import QPController  # noqa: E402
 from wbc.state import RobotState  # noqa: E402
 
-__all__ = ["ControlResult", "Controller", "QPController", "RobotState", "Status"]
+__all__ = ["ControlResult", "Controller", "ControllerWrapper", "QPController", "RobotState", "Status"]

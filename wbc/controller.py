@@ -220,3 +220,33 @@ class Controller(ABC):
     def safe_result(self, q, v, status: Status, message: str) -> ControlResult:
         return ControlResult(tau=self.safe_torque(v), qdd=np.full(self.nv, np.nan), status=status, message=message,
                              path=self.path)
+
+
+class ControllerWrapper(Controller):
+    """A controller in front of another, ``inner``: it changes what the inner one is handed (a sensor model, a
+    delay, an estimate) or counts what comes out, and is otherwise the inner one — its name, path, model, limits
+    and any other attribute (``contacts``, ``task``, ...).  ``compute`` hands whole ticks on (the inner controller
+    keeps the never-raise contract; a subclass overriding it must not raise either); ``reset`` and ``recover``
+    pass through, so that a wrapped controller recovers as itself."""
+
+    def __init__(self, controller: Controller):
+        super().__init__(controller.model, controller.torque_limits)
+        self.inner = controller
+        self.name, self.path = controller.name, controller.path
+
+    def __getattr__(self, name: str):  # only for what this object does not have itself
+        if name == "inner":  # not set yet (during construction): no recursion
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    def compute(self, q, v, t: float = 0.0, measured_forces: Mapping[str, np.ndarray] | None = None) -> ControlResult:
+        return self.inner.compute(q, v, t, measured_forces)
+
+    def _compute(self, q, v, t, measured) -> ControlResult:  # ``compute`` hands whole ticks on: kept for the ABC
+        return self.compute(q, v, t, measured)
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def recover(self) -> None:
+        self.inner.recover()

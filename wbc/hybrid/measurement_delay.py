@@ -25,7 +25,7 @@ from typing import Mapping
 
 import numpy as np
 
-from wbc.controller import ControlResult, Controller
+from wbc.controller import ControlResult, Controller, ControllerWrapper
 
 Readings = Mapping[str, np.ndarray] | None
 
@@ -49,7 +49,7 @@ def _copy(reading):
         return reading
 
 
-class MeasurementDelay(Controller):
+class MeasurementDelay(ControllerWrapper):
     """``controller`` behind a force sensor ``ticks`` control ticks late (see the module docstring).
 
     Args:
@@ -63,16 +63,9 @@ class MeasurementDelay(Controller):
     def __init__(self, controller: Controller, ticks: int):
         if int(ticks) != ticks or ticks < 0:
             raise ValueError(f"measurement delay must be a whole number of ticks >= 0, got {ticks}")
-        super().__init__(controller.model, controller.torque_limits)
-        self.inner = controller
-        self.name, self.path = controller.name, controller.path
+        super().__init__(controller)
         self.ticks = int(ticks)
         self._line: deque = deque(maxlen=self.ticks + 1)
-
-    def __getattr__(self, name: str):  # the wrapped controller's attributes (contacts, task, ...)
-        if name == "inner":  # not set yet (during construction): no recursion
-            raise AttributeError(name)
-        return getattr(self.inner, name)
 
     def delayed(self, measured: Readings) -> Readings:
         """Push this tick's readings and return those of ``ticks`` ticks ago (the first ones until the line is
@@ -88,9 +81,6 @@ class MeasurementDelay(Controller):
         except Exception:  # malformed readings (not a mapping): handed on as they are, the controller reports them
             readings = measured_forces
         return self.inner.compute(q, v, t, readings)
-
-    def _compute(self, q, v, t, measured) -> ControlResult:  # not reached: ``compute`` hands on whole ticks
-        return self.inner.compute(q, v, t, self.delayed(measured))
 
     def reset(self) -> None:
         self.inner.reset()

@@ -72,7 +72,7 @@ import numpy as np
 import pinocchio as pin
 
 from tasks import FrameTask, PointContact
-from wbc.controller import ControlResult, Controller
+from wbc.controller import ControlResult, Controller, ControllerWrapper
 
 if TYPE_CHECKING:  # the type only: importing ``robots`` would load MuJoCo
     from robots.scene import Surface
@@ -293,7 +293,7 @@ class TrackedFrameTask(FrameTask):
 
 
 # -- the estimator in the loop -------------------------------------------------------------------------------
-class SurfaceEstimation(Controller):
+class SurfaceEstimation(ControllerWrapper):
     """``controller`` (built from a ``HybridTask`` with a ``surface_estimate``) with the online normal estimate:
     each tick, before the wrapped controller, the estimator takes the measured force of contact ``contact``
     (default: the tool's) and the velocity of the contact point, v_tool + ω × (−r n̂) (the tool frame's
@@ -311,9 +311,7 @@ class SurfaceEstimation(Controller):
             raise ValueError(f"surface estimation: min_confidence must be in [0, 1), got {min_confidence}")
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"surface estimation: control period dt must be > 0 (s), got {dt}")
-        super().__init__(controller.model, controller.torque_limits)
-        self.inner = controller
-        self.name, self.path = controller.name, controller.path
+        super().__init__(controller)
         self.estimate = task.surface_estimate
         self.estimator = NormalEstimator(self.estimate.prior.normal, self.estimate.plane, **estimator_options)
         self.dt, self.contact, self.min_confidence = float(dt), contact, float(min_confidence)
@@ -322,11 +320,6 @@ class SurfaceEstimation(Controller):
         self._frame = controller.model.getFrameId(task.tool_frame)
         self.history: list[tuple[float, np.ndarray, np.ndarray, float]] = []
         self.failed_updates = 0  # ticks whose estimator update raised (malformed readings): the belief was kept
-
-    def __getattr__(self, name: str):  # the wrapped controller's attributes (contacts, task, ...)
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
 
     def contact_velocity(self, q, v) -> np.ndarray:
         """The contact point's velocity (3, WORLD, m/s) at (q, v): v_tool + ω × (−r n̂)."""
@@ -355,9 +348,6 @@ class SurfaceEstimation(Controller):
         except Exception:  # the estimate never stops the loop: the wrapped controller runs on the last belief
             self.failed_updates += 1
         return self.inner.compute(q, v, t, measured_forces)
-
-    def _compute(self, q, v, t, measured) -> ControlResult:  # not reached: ``compute`` hands on whole ticks
-        return self.compute(q, v, t, measured)
 
     def reset(self) -> None:
         self.inner.reset()

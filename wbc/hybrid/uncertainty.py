@@ -25,7 +25,7 @@ import pinocchio as pin
 
 from robots.robot import Robot
 from robots.scene import Surface
-from wbc.controller import ControlResult, Controller
+from wbc.controller import ControlResult, Controller, ControllerWrapper
 
 
 def scale_link_masses(model: pin.Model, factors, inertia_factors=None) -> pin.Model:
@@ -120,7 +120,7 @@ def set_surface_solref(mj_model: mujoco.MjModel, geom: str, solref) -> mujoco.Mj
     return m
 
 
-class ForceSensorErrors(Controller):
+class ForceSensorErrors(ControllerWrapper):
     """``controller`` with a force sensor that is off: every measured force it is handed (3-vector, WORLD, N)
     reaches it as ``f + bias + noise``, noise white Gaussian of standard deviation ``noise_std`` (N) on each
     component, drawn anew each tick from ``np.random.default_rng(seed)`` (contacts in the order the loop
@@ -134,16 +134,9 @@ class ForceSensorErrors(Controller):
         bias = np.asarray(bias, dtype=float)
         if bias.shape != (3,) or not np.all(np.isfinite(bias)):
             raise ValueError(f"force bias must be 3 finite values (N, WORLD), got {bias}")
-        super().__init__(controller.model, controller.torque_limits)
-        self.inner = controller
-        self.name, self.path = controller.name, controller.path
+        super().__init__(controller)
         self.noise_std, self.bias, self.seed = float(noise_std), bias, int(seed)
         self._rng = np.random.default_rng(self.seed)
-
-    def __getattr__(self, name: str):  # the wrapped controller's attributes (contacts, task, ...)
-        if name == "inner":  # not set yet (during construction): no recursion
-            raise AttributeError(name)
-        return getattr(self.inner, name)
 
     def corrupt(self, measured_forces):
         """The readings the wrapped controller sees (None stays None)."""
@@ -159,9 +152,6 @@ class ForceSensorErrors(Controller):
 
     def compute(self, q, v, t: float = 0.0, measured_forces=None) -> ControlResult:
         return self.inner.compute(q, v, t, self.corrupt(measured_forces))
-
-    def _compute(self, q, v, t, measured) -> ControlResult:  # not reached: ``compute`` hands on whole ticks
-        return self.inner.compute(q, v, t, self.corrupt(measured))
 
     def reset(self) -> None:
         self.inner.reset()
@@ -271,9 +261,6 @@ class ForceSensorFaults(ForceSensorErrors):
         except Exception:  # malformed readings (not a mapping): handed on as they are, the controller reports them
             readings = measured_forces
         return self.inner.compute(q, v, t, readings)
-
-    def _compute(self, q, v, t, measured) -> ControlResult:  # not reached: ``compute`` hands on whole ticks
-        return self.inner.compute(q, v, t, self.read(measured, t))
 
     def reset(self) -> None:
         super().reset()
