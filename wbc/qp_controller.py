@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbc import native
-from wbc.controller import ControlResult, Controller, Status
+from wbc.controller import ControlResult, Controller, Status, ignore_float_errors
 from wbc.formulation import QPFormulation
 from wbc.protocol import Constraint, Contact, Task, TickContext
 from wbc.relaxation import relaxation_candidates, relaxed_problem
@@ -47,6 +47,7 @@ from wbc.state import has_free_flyer
 
 _FLOAT64 = np.dtype(np.float64)
 _CHECKED_STATUSES = (Status.OK, Status.NONFINITE_MEASUREMENT)  # a good tick's, before the conditioning check
+_NO_MEASUREMENTS: dict = {}  # what compute's fast lane hands the tick (never written to)
 
 
 @dataclass(frozen=True)
@@ -138,6 +139,11 @@ class QPController(Controller):
                                and cls._compute_native is QPController._compute_native)
         self._native_conditioning = self._native is not None and cls.conditioning is QPController.conditioning
         self._state_shapes = ((self.nq,), (self.nv,))
+        # compute's fast lane: the compiled tick with the checks in C++, unless a subclass changes a step of it
+        self._fast_lane = (self._native_checks and self._native_conditioning and cls.compute is QPController.compute
+                           and cls._checked is QPController._checked and cls._result is QPController._result
+                           and cls.singularity_check is QPController.singularity_check)
+        self._run = self._native._run if self._fast_lane else None
 
     @property
     def contacts(self) -> list[Contact]:
@@ -223,6 +229,44 @@ class QPController(Controller):
         f = self.formulation
         bad = [n for n, rows in f.task_rows.items() if not np.all(np.isfinite(f.b_task[rows]))]
         return self.safe_result(q, v, Status.NONFINITE_REFERENCE, f"non-finite target in {bad or 'contact rows'}")
+
+    def compute(self, q, v, t: float = 0.0, measured_forces: Mapping[str, np.ndarray] | None = None) -> ControlResult:
+        """``Controller.compute``; on the compiled path with the usual inputs and no measured force, its fast lane:
+        one call into C++ writes the inputs, checks q, v and t and runs the tick, and an OK tick's result is
+        read out without the Python checks (made in C++) and without numpy's error state (the lane does no
+        arithmetic in numpy).  Anything else — an input the call refuses, a tick that is not OK — goes the
+        way of ``Controller.compute``, from the point the tick reached."""
+        if not self._fast_lane or measured_forces:
+            return Controller.compute(self, q, v, t, measured_forces)
+        start = time.perf_counter()
+        try:
+            code = self._run(q, v, t, _NO_MEASUREMENTS)  # refuses q, v that are not contiguous float64 (TypeError)
+        except Exception:  # nothing was solved: the checks of the usual way say why
+            return Controller.compute(self, q, v, t, measured_forces)
+        if code == native.OK:
+            n = self._native
+            self._last_finite_q = n.q_last
+            update, assembly, solve, iterations, inputs = n.info.tolist()
+            timings = {"update": update, "assembly": assembly, "solve": solve, "inputs": inputs,
+                       "native_call": time.perf_counter() - start - inputs}
+            x = n.x.copy()
+            self.last_x = x
+            try:
+                result = self._result(x, Status.OK, "", int(iterations), timings)
+            except Exception as exc:  # the conditioning check in Python (near a singularity) failed
+                result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+        elif code == native.NONFINITE_STATE:  # the tick ran nothing: the usual checks say which input
+            return Controller.compute(self, q, v, t, measured_forces)
+        else:
+            try:
+                with ignore_float_errors():
+                    self._last_finite_q = self._native.q_last
+                    self._native.call_time = time.perf_counter() - start
+                    result = self._native_outcome(code, q, v, Status.OK, "")
+            except Exception as exc:
+                result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+        result.timings["total"] = time.perf_counter() - start
+        return result
 
     def _checked(self, q, v, t, measured_forces) -> ControlResult:
         """On the compiled path with the usual inputs (contiguous float64 arrays q [nq] and v [nv], a finite t

@@ -1,5 +1,6 @@
 #include "formulation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -63,11 +64,6 @@ Formulation::Formulation(RobotState& st, std::vector<std::unique_ptr<Task>> task
     T.topLeftCorner(nv, nv).setIdentity();
     T.bottomRightCorner(nf, nf).setIdentity();
     t0.setZero(nx);
-    Hx.setZero(nx, nx);
-    gx.setZero(nx);
-    HT.setZero(nx, n);
-    Ht0.setZero(nx);
-    shift.setZero(n_in);
     C.setZero(n_in, n);
   } else {
     n = nx;
@@ -75,6 +71,9 @@ Formulation::Formulation(RobotState& st, std::vector<std::unique_ptr<Task>> task
   }
   H.setZero(n, n);
   g.setZero(n);
+  row_.setZero(n);
+  span_.setZero(n);
+  nz_.reserve(static_cast<size_t>(n));
   A.setZero(n_eq, n);
   b.setZero(n_eq);
   if (eliminate_torques) {
@@ -95,11 +94,13 @@ bool Formulation::constant_C() const {
 
 bool Formulation::assemble(const Tick& tick) {
   const int nv = layout.nv, na = layout.na, nf = layout.nf;
-  A_task.setZero();
   for (size_t i = 0; i < tasks.size(); ++i) {
     Task& t = *tasks[i];
     const int r = task_row[i];
-    t.fill(state, tick, A_task.middleRows(r, t.dim), b_task.segment(r, t.dim));
+    const int c = t.col_start, k = t.col_count < 0 ? nx - c : t.col_count;
+    auto rows = A_task.middleRows(r, t.dim);
+    rows.middleCols(c, k).setZero();  // a task writes its own columns only (Task::col_start)
+    t.fill(state, tick, rows, b_task.segment(r, t.dim));
     w_task.segment(r, t.dim).setConstant(t.weight);
   }
   // as wbc/formulation.py: every row weight >= 0 and their sum finite
@@ -127,21 +128,29 @@ bool Formulation::assemble(const Tick& tick) {
     con.fill(state, tick, Cx.middleRows(in, con.n_in), lx.segment(in, con.n_in), ux.segment(in, con.n_in));
   }
   if (!weights_ok) return false;
-  // the cost over x: H = 2 Σ w AᵢᵀAᵢ + 2ε I, g = −2 Σ w Aᵢᵀbᵢ, each task on the columns its rows touch (the
-  // products below are tiny: lazyProduct evaluates them coefficient by coefficient, without GEMM's packing)
-  Eigen::MatrixXd& H_x = eliminate_torques ? Hx : H;
-  Eigen::VectorXd& g_x = eliminate_torques ? gx : g;
-  H_x.setZero();
-  g_x.setZero();
-  for (size_t i = 0; i < tasks.size(); ++i) {
-    const Task& t = *tasks[i];
-    if (t.dim == 0 || t.weight == 0.0) continue;
-    const int c = t.col_start, k = t.col_count < 0 ? nx - c : t.col_count;
-    const auto Ai = A_task.block(task_row[i], c, t.dim, k);
-    H_x.block(c, c, k, k).noalias() += (2.0 * t.weight) * Ai.transpose().lazyProduct(Ai);
-    g_x.segment(c, k).noalias() -= (2.0 * t.weight) * (Ai.transpose() * b_task.segment(task_row[i], t.dim));
+  const int n_u = nv - na, ta = layout.tau();
+  if (eliminate_torques) {  // P = [M_a  −J_f,aᵀ] into T, h_a into t₀ (x = T y + t₀)
+    T.block(nv, 0, na, nv) = state.M.bottomRows(na);
+    T.block(nv, nv, na, nf) = -Jf.rightCols(na).transpose();
+    t0.segment(nv, na) = state.h.tail(na);
   }
-  if (regularization != 0.0) H_x.diagonal().array() += 2.0 * regularization;
+  // the cost: H = 2 Σ w aᵀa + 2ε I over x (Tᵀ(·)T when eliminated), g = −2 Σ w b a, row by row
+  H.setZero();
+  g.setZero();
+  for (size_t i = 0; i < tasks.size(); ++i)
+    if (tasks[i]->dim > 0 && tasks[i]->weight != 0.0) add_task(i);
+  if (regularization != 0.0) {
+    if (!eliminate_torques) {
+      H.diagonal().array() += 2.0 * regularization;
+    } else {  // ε‖q̈‖² + ε‖λ‖² + ε‖P y + h_a‖²
+      H.diagonal().array() += 2.0 * regularization;
+      const auto P = T.middleRows(nv, na);
+      for (int j = 0; j < na; ++j) {
+        row_ = P.row(j).transpose();
+        add_row(2.0 * regularization, -t0[nv + j], 0, n - 1);
+      }
+    }
+  }
   if (!eliminate_torques) {
     A.topLeftCorner(nv, nv) = state.M;
     A.block(0, layout.forces(), nv, nf) = -Jf.transpose();
@@ -149,40 +158,23 @@ bool Formulation::assemble(const Tick& tick) {
     contact_equalities(nv, nv + na);
     return true;
   }
-  // τ eliminated: x = T y + t₀ with T = [[I, 0], [M_a, J_a], [0, I]], J_a = −J_f,aᵀ, t₀ = [0; h_a; 0];
-  // the products with T by blocks (q̈: columns 0..nv, τ: nv..nv+na, λ: the rest of x; y = [q̈; λ])
-  const int n_u = nv - na, ta = layout.tau();
-  T.block(nv, 0, na, nv) = state.M.bottomRows(na);
-  T.block(nv, nv, na, nf) = -Jf.rightCols(na).transpose();
-  t0.segment(nv, na) = state.h.tail(na);
-  const auto Ma = T.block(nv, 0, na, nv);
-  const auto Ja = T.block(nv, nv, na, nf);
-  const auto h_a = state.h.tail(na);
-  // HT = Hx T
-  HT.leftCols(nv) = Hx.leftCols(nv);
-  HT.leftCols(nv).noalias() += Hx.middleCols(ta, na).lazyProduct(Ma);
-  HT.rightCols(nf) = Hx.rightCols(nf);
-  HT.rightCols(nf).noalias() += Hx.middleCols(ta, na).lazyProduct(Ja);
-  // H = Tᵀ HT
-  H.topRows(nv) = HT.topRows(nv);
-  H.topRows(nv).noalias() += Ma.transpose().lazyProduct(HT.middleRows(ta, na));
-  H.bottomRows(nf) = HT.bottomRows(nf);
-  H.bottomRows(nf).noalias() += Ja.transpose().lazyProduct(HT.middleRows(ta, na));
-  // g = Tᵀ (Hx t₀ + gx)
-  Ht0 = gx;
-  Ht0.noalias() += Hx.middleCols(ta, na) * h_a;
-  g.head(nv) = Ht0.head(nv);
-  g.head(nv).noalias() += Ma.transpose() * Ht0.segment(ta, na);
-  g.tail(nf) = Ht0.tail(nf);
-  g.tail(nf).noalias() += Ja.transpose() * Ht0.segment(ta, na);
-  // C = C_x T, the bounds shifted by C_x t₀
+  // C = C_x T = C_e + C_τ P, the bounds shifted by C_τ h_a, on the nonzero entries of C_τ
+  const auto P = T.middleRows(nv, na);
   C.leftCols(nv) = C_x.leftCols(nv);
-  C.leftCols(nv).noalias() += C_x.middleCols(ta, na).lazyProduct(Ma);
   C.rightCols(nf) = C_x.rightCols(nf);
-  C.rightCols(nf).noalias() += C_x.middleCols(ta, na).lazyProduct(Ja);
-  shift.noalias() = C_x.middleCols(ta, na) * h_a;
-  l = l_x - shift;
-  u = u_x - shift;
+  l = l_x;
+  u = u_x;
+  for (int j = 0; j < na; ++j) {
+    const double* column = C_x.col(ta + j).data();
+    const double h_j = t0[nv + j];
+    for (int i = 0; i < n_in; ++i) {
+      const double c = column[i];
+      if (c == 0.0) continue;
+      C.row(i).noalias() += c * P.row(j);
+      l[i] -= c * h_j;
+      u[i] -= c * h_j;
+    }
+  }
   if (n_u) {
     A.topLeftCorner(n_u, nv) = state.M.topRows(n_u);
     A.block(0, nv, n_u, nf) = -Jf.leftCols(n_u).transpose();
@@ -190,6 +182,76 @@ bool Formulation::assemble(const Tick& tick) {
   }
   contact_equalities(n_u, nv);
   return true;
+}
+
+void Formulation::add_task(size_t i) {
+  const Task& t = *tasks[i];
+  const int nv = layout.nv, na = layout.na, ta = layout.tau();
+  const int c0 = t.col_start, k = t.col_count < 0 ? nx - c0 : t.col_count, r0 = task_row[i];
+  const double w2 = 2.0 * t.weight;
+  // the solver column of x column c: itself, or c − na for λ when τ is eliminated (τ columns go through P)
+  const bool through_P = eliminate_torques && c0 < ta + na && c0 + k > ta;
+  const int shift = eliminate_torques && c0 >= ta + na ? -na : 0;
+  for (int r = r0; r < r0 + t.dim; ++r) {
+    double b_r = b_task[r];
+    int lo = n, hi = -1;
+    if (!through_P) {
+      for (int c = c0; c < c0 + k; ++c) {
+        const double a = A_task(r, c);
+        if (a == 0.0) continue;
+        const int s = c + shift;
+        row_[s] = a;
+        lo = std::min(lo, s);
+        hi = s;
+      }
+    } else {
+      const auto P = T.middleRows(nv, na);
+      for (int c = c0; c < c0 + k; ++c) {
+        const double a = A_task(r, c);
+        if (a == 0.0) continue;
+        if (c < ta) {
+          row_[c] += a;
+          lo = std::min(lo, c);
+          hi = std::max(hi, c);
+        } else if (c >= ta + na) {
+          row_[c - na] += a;
+          lo = std::min(lo, c - na);
+          hi = std::max(hi, c - na);
+        } else {  // a τ_j entry: a P.row(j), and b − a h_j
+          row_.noalias() += a * P.row(c - ta).transpose();
+          b_r -= a * t0[c];
+          lo = 0;
+          hi = n - 1;
+        }
+      }
+    }
+    if (hi >= 0) add_row(w2, b_r, lo, hi);
+  }
+}
+
+void Formulation::add_row(double w2, double b_r, int lo, int hi) {
+  nz_.clear();
+  for (int c = lo; c <= hi; ++c)
+    if (row_[c] != 0.0) nz_.push_back(c);
+  const int nnz = static_cast<int>(nz_.size());
+  if (nnz > 0) {
+    const int first = nz_.front(), span = nz_.back() - first + 1;
+    if (2 * nnz >= span) {  // dense enough: one outer product on the span
+      auto a = span_.head(span);
+      a = row_.segment(first, span);
+      H.block(first, first, span, span).noalias() += (w2 * a) * a.transpose();
+      g.segment(first, span).noalias() -= (w2 * b_r) * a;
+    } else {  // sparse: the nonzero pairs only
+      for (int p = 0; p < nnz; ++p) {
+        const int cp = nz_[p];
+        const double wa = w2 * row_[cp];
+        double* column = &H(0, cp);
+        for (int q = 0; q < nnz; ++q) column[nz_[q]] += wa * row_[nz_[q]];
+        g[cp] -= wa * b_r;
+      }
+    }
+  }
+  row_.segment(lo, hi - lo + 1).setZero();
 }
 
 void Formulation::contact_equalities(int row0, int force_col0) {
@@ -209,10 +271,15 @@ void Formulation::contact_equalities(int row0, int force_col0) {
 }
 
 void Formulation::full_solution(const Eigen::VectorXd& solution, Eigen::Ref<Eigen::VectorXd> x) const {
-  if (eliminate_torques)
-    x.noalias() = T * solution + t0;
-  else
+  if (!eliminate_torques) {
     x = solution;
+    return;
+  }
+  const int nv = layout.nv, na = layout.na, nf = layout.nf;
+  x.head(nv) = solution.head(nv);
+  x.segment(nv, na).noalias() = T.middleRows(nv, na) * solution;
+  x.segment(nv, na) += t0.segment(nv, na);
+  x.tail(nf) = solution.tail(nf);
 }
 
 }  // namespace wbc

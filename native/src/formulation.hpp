@@ -6,6 +6,13 @@
 //
 // and with τ eliminated (x = T y + t₀, y = [q̈; λ]): H_y = Tᵀ H T, g_y = Tᵀ (H t₀ + g), C_y = C T with the
 // bounds shifted by C t₀, the unactuated dynamics rows and the contact rows as equalities.
+//
+// How the cost is summed (the same sums as wbc/formulation.py, in another order): row by row, each task row a
+// (in the solver's variables: a_y = a_e + a_τ P and b_y = b − a_τ h_a when τ is eliminated, P = [M_a  −J_f,aᵀ]
+// the actuated rows of the dynamics) adds 2w a aᵀ to H and −2w b a to g on its nonzero entries only: a
+// posture, regularisation or force row touches one entry, a frame or CoM row its span of q̈.  Likewise
+// C_y = C_e + C_τ P on the nonzero entries of C_τ (the torque limits: one per row).  The dense products
+// Tᵀ H T and C T cost 10–20 times more on a humanoid and gave the same numbers.
 #pragma once
 
 #include <memory>
@@ -54,9 +61,9 @@ class Formulation {
   // the solver's problem (over x, or y when eliminated; C, l, u are used only when eliminated)
   Eigen::MatrixXd H, A, C;
   Eigen::VectorXd g, b, l, u;
-  // elimination
-  Eigen::MatrixXd T, Hx, HT;
-  Eigen::VectorXd t0, gx, Ht0, shift;
+  // elimination: T = [[I, 0], [P], [0, I]] (P = [M_a  −J_f,aᵀ], na x n, rows nv..nv+na of T), t₀ = [0; h_a; 0]
+  Eigen::MatrixXd T;
+  Eigen::VectorXd t0;
 
   std::vector<int> task_row;      // first row of each task in A_task
   std::vector<int> contact_row;   // first row of each contact's forces (within λ, Jc, rc)
@@ -65,7 +72,14 @@ class Formulation {
 
  private:
   void contact_equalities(int row0, int force_col0);
+  /// Add task i's rows to H and g (see the file comment).
+  void add_task(size_t i);
+  /// H += w2 a aᵀ, g −= w2 b a for the row a held in row_ on [lo, hi] (solver variables; zero elsewhere),
+  /// on its nonzero entries; leaves row_ zero.
+  void add_row(double w2, double b, int lo, int hi);
   std::vector<Eigen::MatrixXd> C_contact_;
+  Eigen::VectorXd row_, span_;  // one cost row in the solver's variables (n), and a copy of its nonzero span
+  std::vector<int> nz_;         // the nonzero entries of row_
 };
 
 }  // namespace wbc

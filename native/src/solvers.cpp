@@ -3,7 +3,10 @@
 #include <eiquadprog/eiquadprog-fast.hpp>
 #include <proxsuite/proxqp/dense/dense.hpp>
 
+#include <algorithm>
+#include <cstdlib>
 #include <stdexcept>
+#include <vector>
 
 namespace wbc {
 
@@ -113,24 +116,37 @@ class EiquadprogSolver : public Solver {
       ce0_[k] = -b[i];
       ++k;
     }
-    // inequalities CI x + ci0 >= 0: C x − l >= 0 and −C x + u >= 0
-    if (CI_.rows() != 2 * n_in || CI_.cols() != n) {
-      CI_.resize(2 * n_in, n);
-      ci0_.resize(2 * n_in);
+    // inequalities CI x + ci0 >= 0: C x − l >= 0 and −C x + u >= 0, for the finite bounds only (an infinite
+    // one is never active: leaving it out changes nothing but the work of each iteration)
+    sides_.clear();
+    for (Eigen::Index i = 0; i < n_in; ++i) {
+      if (l[i] > -BIG) sides_.push_back(static_cast<int>(i + 1));
+      if (u[i] < BIG) sides_.push_back(-static_cast<int>(i + 1));
+    }
+    const Eigen::Index m = static_cast<Eigen::Index>(sides_.size());
+    if (CI_.rows() != m || CI_.cols() != n || sides_ != last_sides_) {
+      CI_.resize(m, n);
+      ci0_.resize(m);
       C_unchanged = false;
+      last_sides_ = sides_;
     }
-    if (!C_unchanged || !C_filled_) {
-      CI_.topRows(n_in) = C;
-      CI_.bottomRows(n_in) = -C;
-      C_filled_ = true;
+    for (Eigen::Index k = 0; k < m; ++k) {
+      const int side = sides_[static_cast<size_t>(k)];
+      const Eigen::Index i = std::abs(side) - 1;
+      if (side > 0) {
+        if (!C_unchanged || !C_filled_) CI_.row(k) = C.row(i);
+        ci0_[k] = -std::min(l[i], BIG);
+      } else {
+        if (!C_unchanged || !C_filled_) CI_.row(k) = -C.row(i);
+        ci0_[k] = std::max(u[i], -BIG);
+      }
     }
-    ci0_.head(n_in) = -l.cwiseMax(-BIG).cwiseMin(BIG);
-    ci0_.tail(n_in) = u.cwiseMax(-BIG).cwiseMin(BIG);
-    if (n_ != n || n_eq_ != n_eq || n_in_ != 2 * n_in) {
-      qp_.reset(n, n_eq, 2 * n_in);
+    C_filled_ = true;
+    if (n_ != n || n_eq_ != n_eq || n_in_ != m) {
+      qp_.reset(n, n_eq, m);
       n_ = n;
       n_eq_ = n_eq;
-      n_in_ = 2 * n_in;
+      n_in_ = m;
     }
     x_.resize(n);
     const auto status = qp_.solve_quadprog(Hd_, g, CE_, ce0_, CI_, ci0_, x_);
@@ -157,6 +173,7 @@ class EiquadprogSolver : public Solver {
   Eigen::VectorXd ce0_, ci0_, x_;
   Eigen::Index n_ = -1, n_eq_ = -1, n_in_ = -1;
   bool C_filled_ = false;
+  std::vector<int> sides_, last_sides_;  // the one-sided rows: +(i+1) for C_i x ≥ l_i, −(i+1) for C_i x ≤ u_i
 };
 
 }  // namespace

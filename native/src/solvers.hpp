@@ -8,7 +8,8 @@
 //   retried once cold; after a failure the next solve is cold.
 // - EiquadprogSolver: eiquadprog-fast (TSID's Goldfarb-Idnani active-set solver).  It needs a definite H:
 //   H + 1e-10 I is solved (wbc.solvers' PD_EPSILON, the ε its quadprog and DAQP back ends add); each
-//   two-sided row becomes two one-sided rows, an infinite bound stands as ±1e20 (never active).  Rows of A
+//   two-sided row becomes two one-sided rows, and a side whose bound is infinite (±1e20 or beyond) is left
+//   out (it is never active; a side past ±1e20 the other way stands as ±1e20).  Rows of A
 //   that are all zero with b = 0 (0 = 0) are left out: the solver refuses redundant equalities.
 #pragma once
 

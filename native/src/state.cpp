@@ -95,7 +95,7 @@ void RobotState::update(const Eigen::Ref<const Eigen::VectorXd>& q_in, const Eig
     position[k] = data.oMf[fid].translation();
     rotation[k] = data.oMf[fid].rotation();
   }
-  pin::computeJointJacobians(model, data, q);
+  pin::computeJointJacobians(model, data);  // at the placements forwardKinematics just computed
   for (size_t k = 0; k < I.frame_ids.size(); ++k) {
     I.Jframe.setZero();
     pin::getFrameJacobian(model, data, I.frame_ids[k], pin::LOCAL_WORLD_ALIGNED, I.Jframe);
