@@ -63,16 +63,20 @@ class TabulatedReference:
             if table is not None and table.shape[0] != self.n:
                 raise ValueError(f"tabulated reference: {name} has {table.shape[0]} rows, value has {self.n}")
 
+        # what each tick returns, made once (a reference is read every tick: the lookup is all it costs)
+        if self.velocity is None:
+            self._rows = list(self.value)
+        else:
+            self._rows = list(zip(self.value, self.velocity, self.acceleration))
+
     def index(self, t: float) -> int:
         """The row of the tick nearest to t (clipped to the table)."""
         k = round((t - self.t0) / self.dt)
         return 0 if k < 0 else (self.n - 1 if k >= self.n else k)
 
     def __call__(self, t: float) -> np.ndarray | tuple[np.ndarray, np.ndarray, np.ndarray]:
-        k = self.index(t)
-        if self.velocity is None:
-            return self.value[k]
-        return self.value[k], self.velocity[k], self.acceleration[k]
+        k = round((t - self.t0) / self.dt)  # self.index(t), inlined
+        return self._rows[0 if k < 0 else (self.n - 1 if k >= self.n else k)]
 
 
 def tables_of(arrays: Mapping[str, np.ndarray], prefix: str = "table:") -> dict[str, np.ndarray]:

@@ -548,6 +548,37 @@ def test_bad_time_type_and_raising_reference_match(panda):
     np.testing.assert_allclose(b.tau, a.tau, rtol=RTOL, atol=ATOL)
 
 
+def test_each_reference_is_read_once_per_tick_on_every_kind_of_tick(panda):
+    """compute's fast lane (the compiled path) reads each reference once per tick, as the Python path does,
+    whatever the tick turns out to be: a good one, a non-finite q or t, a reference that raises, a q the call
+    refuses (not contiguous, a list, the wrong size), a measured force; and gives the same results.  (The lane
+    hands a refused or failed tick on from where it stopped: nothing is read twice.)"""
+    def make(calls):
+        def reference(t):
+            calls.append(t)
+            if 0.045 < t < 0.055:
+                raise RuntimeError("no reference at 0.05 s")
+            return panda_pose(panda).translation, np.zeros(3), np.zeros(3)
+        return lambda: regularised([FramePositionTask(panda.tool_frame, reference), PostureTask(panda.q0)])
+
+    calls_py, calls_nat = [], []
+    py = pair(panda, make(calls_py))[0]
+    nat = pair(panda, make(calls_nat))[1]
+    assert nat._fast_lane
+    q, v = panda.q0 + 0.1, np.zeros(panda.nv)
+    nan_q = q.copy()
+    nan_q[1] = np.nan
+    ticks = [(q, v, 0.01, None), (nan_q, v, 0.02, None), (q, v, float("nan"), None), (q, v, 0.05, None),
+             (q[::-1].copy()[::-1], v, 0.06, None), (list(q), list(v), 0.07, None), (q[:-1], v, 0.08, None),
+             (q, v, 0.09, {"nowhere": np.zeros(3)}), (q, v, 0.10, None)]
+    for k, (qk, vk, t, m) in enumerate(ticks):
+        before_py, before_nat = len(calls_py), len(calls_nat)
+        a, b = py.compute(qk, vk, t, m), nat.compute(qk, vk, t, m)
+        assert_same(a, b, f"tick {k}")
+        # at most once; the compiled tick writes its inputs before it checks q and v (the Python path checks first)
+        assert len(calls_py) - before_py <= len(calls_nat) - before_nat <= 1, (k, calls_py, calls_nat)
+
+
 def test_no_numpy_warning_escapes_the_native_tick(panda):
     """A reference computing inf and NaN with numpy (1/0, 0/0) inside the tick: no warning escapes, the tick
     reports NONFINITE_REFERENCE on both paths."""
@@ -561,9 +592,10 @@ def test_no_numpy_warning_escapes_the_native_tick(panda):
 
     py, nat = pair(panda, make)
     before = np.geterr()
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
+    with warnings.catch_warnings(record=True) as caught:  # recorded, not raised: a raised warning would be
+        warnings.simplefilter("always")                    # caught and retried on the other path, unseen
         a, b = py.compute(panda.q0, np.zeros(panda.nv), 0.01), nat.compute(panda.q0, np.zeros(panda.nv), 0.01)
+    assert not caught, [str(w.message) for w in caught]
     assert b.status == Status.NONFINITE_REFERENCE
     assert_same(a, b)
     assert np.geterr() == before  # and numpy's error state is what it was

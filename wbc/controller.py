@@ -39,16 +39,22 @@ class _IgnoreFloatErrors:
     _cache: tuple = (None, None)  # (the state around, the "ignore" state made from it)
 
     def __enter__(self) -> None:
+        self._token = _IgnoreFloatErrors.silence()
+
+    def __exit__(self, *exc) -> bool:
+        _ERR_STATE.reset(self._token)
+        return False
+
+    @staticmethod
+    def silence():
+        """Enter the "ignore" state without a context manager object; returns the token that
+        ``restore_float_errors`` takes (for a hot path that has its own try/finally)."""
         around = _ERR_STATE.get()
         cached, ignore = _IgnoreFloatErrors._cache
         if around is not cached:
             ignore = _make_err_state(all="ignore")
             _IgnoreFloatErrors._cache = (around, ignore)
-        self._token = _ERR_STATE.set(ignore)
-
-    def __exit__(self, *exc) -> bool:
-        _ERR_STATE.reset(self._token)
-        return False
+        return _ERR_STATE.set(ignore)
 
 
 try:  # numpy's own error state (numpy >= 2), else np.errstate itself
@@ -58,10 +64,21 @@ try:  # numpy's own error state (numpy >= 2), else np.errstate itself
         if np.geterr() != {"divide": "ignore", "over": "ignore", "under": "ignore", "invalid": "ignore"}:
             raise ImportError("numpy's error state is not where it was")
     ignore_float_errors = _IgnoreFloatErrors
+    silence_float_errors = _IgnoreFloatErrors.silence
+    restore_float_errors = _ERR_STATE.reset
 except (ImportError, AttributeError, TypeError):
     def ignore_float_errors() -> np.errstate:
         """``np.errstate(all="ignore")``."""
         return np.errstate(all="ignore")
+
+    def silence_float_errors():
+        """``ignore_float_errors()`` entered; returns what ``restore_float_errors`` takes."""
+        context = np.errstate(all="ignore")
+        context.__enter__()
+        return context
+
+    def restore_float_errors(context) -> None:
+        context.__exit__(None, None, None)
 
 
 class Status(str, enum.Enum):

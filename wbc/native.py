@@ -527,8 +527,9 @@ def _params(ex: Exported) -> dict:
 
 class EiquadprogSolver(QPSolver):
     """eiquadprog-fast (wbc._native) as a ``QPSolver`` of the Python path: H + 1e-10 I (it needs a definite
-    H), two-sided rows split in two, 0 = 0 equality rows left out; no warm start (an active-set method from
-    scratch each solve)."""
+    H), two-sided rows split in two (the sides with an infinite bound left out), 0 = 0 equality rows left out.
+    Each solve first tries the last solve's active set through one KKT solve and keeps it when it is optimal
+    (``iterations`` 0), else eiquadprog runs from scratch (native/src/solvers.hpp)."""
 
     name = "eiquadprog"
 
@@ -541,3 +542,7 @@ class EiquadprogSolver(QPSolver):
         start = time.perf_counter()
         ok, status, iterations, x = self._solver.solve(H, g, A, b, C, l, u, C_unchanged)
         return SolveOutput(x if ok else None, bool(ok), status, int(iterations), time.perf_counter() - start)
+
+    def reset(self) -> None:
+        """Forget the last active set (the next solve runs eiquadprog from scratch)."""
+        self._solver.reset()

@@ -38,7 +38,8 @@ import numpy as np
 import pinocchio as pin
 
 from wbc import native
-from wbc.controller import ControlResult, Controller, Status, ignore_float_errors
+from wbc.controller import (ControlResult, Controller, Status, ignore_float_errors, restore_float_errors,
+                            silence_float_errors)
 from wbc.formulation import QPFormulation
 from wbc.protocol import Constraint, Contact, Task, TickContext
 from wbc.relaxation import relaxation_candidates, relaxed_problem
@@ -232,41 +233,70 @@ class QPController(Controller):
 
     def compute(self, q, v, t: float = 0.0, measured_forces: Mapping[str, np.ndarray] | None = None) -> ControlResult:
         """``Controller.compute``; on the compiled path with the usual inputs and no measured force, its fast lane:
-        one call into C++ writes the inputs, checks q, v and t and runs the tick, and an OK tick's result is
-        read out without the Python checks (made in C++) and without numpy's error state (the lane does no
-        arithmetic in numpy).  Anything else — an input the call refuses, a tick that is not OK — goes the
-        way of ``Controller.compute``, from the point the tick reached."""
+        one call into C++ writes the inputs (numpy's floating-point errors silenced while the references run),
+        checks q, v and t and runs the tick, and an OK tick's result is read out without the Python checks (made
+        in C++).  Anything else — an input the call refuses, a tick that is not OK — is handed on to the usual
+        way from where the tick stopped, so that each reference is read at most once per tick."""
         if not self._fast_lane or measured_forces:
             return Controller.compute(self, q, v, t, measured_forces)
         start = time.perf_counter()
+        token = silence_float_errors()  # the references are Python code: numpy prints nothing during the tick
         try:
             code = self._run(q, v, t, _NO_MEASUREMENTS)  # refuses q, v that are not contiguous float64 (TypeError)
-        except Exception:  # nothing was solved: the checks of the usual way say why
-            return Controller.compute(self, q, v, t, measured_forces)
-        if code == native.OK:
-            n = self._native
-            self._last_finite_q = n.q_last
-            update, assembly, solve, iterations, inputs = n.info.tolist()
-            timings = {"update": update, "assembly": assembly, "solve": solve, "inputs": inputs,
-                       "native_call": time.perf_counter() - start - inputs}
-            x = n.x.copy()
-            self.last_x = x
-            try:
-                result = self._result(x, Status.OK, "", int(iterations), timings)
-            except Exception as exc:  # the conditioning check in Python (near a singularity) failed
-                result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
-        elif code == native.NONFINITE_STATE:  # the tick ran nothing: the usual checks say which input
-            return Controller.compute(self, q, v, t, measured_forces)
+        except Exception as exc:  # nothing was solved
+            restore_float_errors(token)
+            if not self._usual_inputs(q, v, t):
+                return Controller.compute(self, q, v, t, measured_forces)  # the usual checks say what is wrong
+            result = self._guarded(q, v, self._raised_while_writing_inputs, q, v, t, exc)
         else:
-            try:
-                with ignore_float_errors():
-                    self._last_finite_q = self._native.q_last
-                    self._native.call_time = time.perf_counter() - start
-                    result = self._native_outcome(code, q, v, Status.OK, "")
-            except Exception as exc:
-                result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+            restore_float_errors(token)
+            if code == native.OK:
+                result = self._native_ok(q, v, start)
+            elif code == native.NONFINITE_STATE:  # the tick ran nothing past its inputs: the usual checks say which
+                result = self._guarded(q, v, Controller._checked, self, q, v, t, None)
+            else:
+                self._last_finite_q = self._native.q_last
+                self._native.call_time = time.perf_counter() - start
+                result = self._guarded(q, v, self._native_outcome, code, q, v, Status.OK, "")
         result.timings["total"] = time.perf_counter() - start
         return result
+
+    def _usual_inputs(self, q, v, t) -> bool:
+        """q and v contiguous float64 arrays of sizes nq and nv and t a number: what the fast lane's call takes."""
+        return (type(q) is np.ndarray and type(v) is np.ndarray and q.dtype is _FLOAT64 and v.dtype is _FLOAT64
+                and (q.shape, v.shape) == self._state_shapes and q.flags.c_contiguous and v.flags.c_contiguous
+                and isinstance(t, (float, int)))
+
+    def _native_ok(self, q: np.ndarray, v: np.ndarray, start: float) -> ControlResult:
+        """The result of an OK tick of the fast lane (the call started at ``start``, ``time.perf_counter``)."""
+        n = self._native
+        self._last_finite_q = n.q_last
+        update, assembly, solve, iterations, inputs = n.info.tolist()
+        timings = {"update": update, "assembly": assembly, "solve": solve, "inputs": inputs,
+                   "native_call": time.perf_counter() - start - inputs}
+        x = n.x.copy()
+        self.last_x = x
+        try:
+            return self._result(x, Status.OK, "", int(iterations), timings)
+        except Exception as exc:  # the conditioning check in Python (near a singularity) failed
+            return self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+
+    def _raised_while_writing_inputs(self, q: np.ndarray, v: np.ndarray, t, exc: Exception) -> ControlResult:
+        """A reference raised in the fast lane's call: what ``_checked`` makes of it (the state's own status when
+        q or v is not finite, else INTERNAL_ERROR at q, which becomes the last finite configuration)."""
+        if not (np.isfinite(q).all() and np.isfinite(v).all()):
+            return Controller._checked(self, q, v, t, None)  # it returns before computing anything
+        self._last_finite_q = q.copy()
+        return self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+
+    def _guarded(self, q, v, step, *args) -> ControlResult:
+        """``step(*args)`` as ``Controller.compute`` runs a tick: numpy's floating-point errors silenced, and any
+        exception turned into the safe torque with INTERNAL_ERROR."""
+        try:
+            with ignore_float_errors():
+                return step(*args)
+        except Exception as exc:
+            return self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
 
     def _checked(self, q, v, t, measured_forces) -> ControlResult:
         """On the compiled path with the usual inputs (contiguous float64 arrays q [nq] and v [nv], a finite t

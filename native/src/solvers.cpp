@@ -1,5 +1,6 @@
 #include "solvers.hpp"
 
+#include <Eigen/Cholesky>
 #include <eiquadprog/eiquadprog-fast.hpp>
 #include <proxsuite/proxqp/dense/dense.hpp>
 
@@ -149,10 +150,25 @@ class EiquadprogSolver : public Solver {
       n_in_ = m;
     }
     x_.resize(n);
-    const auto status = qp_.solve_quadprog(Hd_, g, CE_, ce0_, CI_, ci0_, x_);
     SolveResult out;
+    if (!guess_valid_ || sides_ != guess_sides_) guess_.clear();  // the guess names rows of another CI
+    if (guess_valid_ && solve_on_guess(g)) {
+      out.ok = true;
+      out.iterations = 0;
+      out.status = "EIQUADPROG_FAST_OPTIMAL";
+      return out;
+    }
+    const auto status = qp_.solve_quadprog(Hd_, g, CE_, ce0_, CI_, ci0_, x_);
     out.ok = status == eiquadprog::solvers::EIQUADPROG_FAST_OPTIMAL;
     out.iterations = qp_.getIteratios();
+    guess_valid_ = out.ok;
+    if (out.ok) {  // the next solve first tries this active set
+      guess_.clear();
+      const auto& active = qp_.getActiveSet();
+      for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(qp_.getActiveSetSize()); ++k)
+        if (active[k] >= 0) guess_.push_back(active[k]);
+      guess_sides_ = sides_;
+    }
     switch (status) {
       case eiquadprog::solvers::EIQUADPROG_FAST_OPTIMAL: out.status = "EIQUADPROG_FAST_OPTIMAL"; break;
       case eiquadprog::solvers::EIQUADPROG_FAST_INFEASIBLE: out.status = "EIQUADPROG_FAST_INFEASIBLE"; break;
@@ -165,15 +181,81 @@ class EiquadprogSolver : public Solver {
     return out;
   }
 
+  void reset() override {
+    guess_valid_ = false;
+    guess_.clear();
+  }
+
   const Eigen::VectorXd& x() const override { return x_; }
 
  private:
+  /// The QP with its equalities and the inequalities of guess_ held as equalities, solved through its KKT
+  /// system (H = L Lᵀ, Nᵀ the held rows' normals, Y = L⁻¹Nᵀ, w = L⁻¹g: YᵀY μ = Yᵀw − n₀, x = L⁻ᵀ(Yμ − w),
+  /// for the Lagrangian ½xᵀHx + gᵀx − μᵀ(Nx + n₀)).  True, with x_ written, when x is the QP's optimum: every
+  /// other inequality holds and every held inequality's multiplier is ≥ 0 (the optimality conditions of a
+  /// convex QP; H + εI is definite, so the optimum is unique and the one eiquadprog finds).  False when the
+  /// held rows are dependent or a condition fails by more than rounding: eiquadprog then solves from scratch.
+  bool solve_on_guess(const Eigen::VectorXd& g) {
+    const Eigen::Index n = Hd_.rows(), n_eq = CE_.rows();
+    const Eigen::Index n_held = static_cast<Eigen::Index>(guess_.size()), k = n_eq + n_held;
+    if (k > n) return false;
+    llt_.compute(Hd_);
+    if (llt_.info() != Eigen::Success) return false;
+    Y_.resize(n, k);
+    n0_.resize(k);
+    Y_.leftCols(n_eq) = CE_.transpose();
+    n0_.head(n_eq) = ce0_;
+    for (Eigen::Index j = 0; j < n_held; ++j) {
+      Y_.col(n_eq + j) = CI_.row(guess_[static_cast<size_t>(j)]).transpose();
+      n0_[n_eq + j] = ci0_[guess_[static_cast<size_t>(j)]];
+    }
+    llt_.matrixL().solveInPlace(Y_);
+    w_ = g;
+    llt_.matrixL().solveInPlace(w_);
+    mu_ = -n0_;
+    if (k > 0) {
+      S_.resize(k, k);
+      S_.setZero();
+      S_.selfadjointView<Eigen::Lower>().rankUpdate(Y_.transpose());
+      mu_.noalias() += Y_.transpose() * w_;
+      llt_S_.compute(S_);
+      if (llt_S_.info() != Eigen::Success) return false;
+      const auto diagonal = llt_S_.matrixLLT().diagonal();
+      if (!(diagonal.minCoeff() > 1e-7 * diagonal.maxCoeff())) return false;  // (nearly) dependent rows
+      llt_S_.solveInPlace(mu_);
+    }
+    x_ = -w_;
+    if (k > 0) x_.noalias() += Y_ * mu_;
+    llt_.matrixU().solveInPlace(x_);
+    if (!x_.allFinite()) return false;
+    const double mu_scale = 1.0 + (n_held > 0 ? mu_.tail(n_held).cwiseAbs().maxCoeff() : 0.0);
+    for (Eigen::Index j = 0; j < n_held; ++j)
+      if (mu_[n_eq + j] < -GUESS_TOLERANCE * mu_scale) return false;
+    slack_ = ci0_;
+    slack_.noalias() += CI_ * x_;
+    held_.assign(static_cast<size_t>(CI_.rows()), 0);
+    for (int i : guess_) held_[static_cast<size_t>(i)] = 1;
+    for (Eigen::Index i = 0; i < CI_.rows(); ++i)
+      if (!held_[static_cast<size_t>(i)] && slack_[i] < -GUESS_TOLERANCE * (1.0 + std::abs(ci0_[i]))) return false;
+    return true;
+  }
+
+  /// How far (relative) a slack or a multiplier may fall below 0 and still count as rounding.
+  static constexpr double GUESS_TOLERANCE = 1e-10;
+
   eiquadprog::solvers::EiquadprogFast qp_;
   Eigen::MatrixXd Hd_, CE_, CI_;
   Eigen::VectorXd ce0_, ci0_, x_;
   Eigen::Index n_ = -1, n_eq_ = -1, n_in_ = -1;
   bool C_filled_ = false;
   std::vector<int> sides_, last_sides_;  // the one-sided rows: +(i+1) for C_i x ≥ l_i, −(i+1) for C_i x ≤ u_i
+  // the active set of the last solve, tried first (solve_on_guess): CI rows of the row set guess_sides_
+  std::vector<int> guess_, guess_sides_;
+  bool guess_valid_ = false;
+  std::vector<char> held_;
+  Eigen::LLT<Eigen::MatrixXd> llt_, llt_S_;
+  Eigen::MatrixXd Y_, S_;
+  Eigen::VectorXd w_, n0_, mu_, slack_;
 };
 
 }  // namespace

@@ -10,7 +10,11 @@
 //   H + 1e-10 I is solved (wbc.solvers' PD_EPSILON, the ε its quadprog and DAQP back ends add); each
 //   two-sided row becomes two one-sided rows, and a side whose bound is infinite (±1e20 or beyond) is left
 //   out (it is never active; a side past ±1e20 the other way stands as ±1e20).  Rows of A
-//   that are all zero with b = 0 (0 = 0) are left out: the solver refuses redundant equalities.
+//   that are all zero with b = 0 (0 = 0) are left out: the solver refuses redundant equalities.  Each solve
+//   first tries the active set of the last one: the equality-constrained QP with those inequalities held is
+//   solved through its KKT system, and kept when it satisfies every optimality condition (iterations 0);
+//   else eiquadprog solves from scratch (a tick whose active set changed).  On these robots the active set
+//   rarely changes from one tick to the next, and the KKT solve costs a third to a fifth of eiquadprog's.
 #pragma once
 
 #include <Eigen/Core>
