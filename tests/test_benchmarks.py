@@ -91,6 +91,17 @@ def test_old_vs_new_replays_the_same_problem_in_both_trees(tmp_path: Path) -> No
     assert parts["new full:proxsuite"]["ratio_old_over_new"] > 0
 
 
+def test_scenario_time_runs_compare_in_both_trees(tmp_path: Path) -> None:
+    # this tree as the "old" one again: the command, the tree check and the interleaving, on a 0.1 s run
+    run("scenario_time.py", "--old-tree", str(ROOT), "--rounds", "1", "--duration", "0.1", "--scenarios", "wall",
+        "--controller", "qp,khatib", "--work-dir", str(tmp_path / "work"), "--out", str(tmp_path))
+    data = load(tmp_path / "scenario_time.json")
+    assert not data["failed"] and len(data["seconds"]["old"]) == len(data["seconds"]["new"]) == 1
+    assert data["old_over_new"] > 0
+    for tree in ("old", "new"):  # each run wrote compare.py's own output
+        assert load(tmp_path / "work" / "compare" / tree / "compare.json")
+
+
 def test_export_and_replay_qps(tmp_path: Path) -> None:
     data_dir = tmp_path / "data"
     run("export_qps.py", "--cases", "panda_contact", "--ticks", "6", "--stride", "2", "--no-cache",
@@ -151,6 +162,9 @@ BAD_ARGUMENTS = [  # (script module, argv, the flag its error must name, the bad
     ("peers_compare", ["--cases", "talos_corners"], "--cases", "talos_corners"),
     ("peers_compare", ["--check-ticks", "x"], "--check-ticks", "x"),
     ("tick_worker", ["case.npz", "out.npz", "--path", "gpu"], "--path", "gpu"),
+    ("scenario_time", ["--duration", "0"], "--duration", "'0'"),
+    ("scenario_time", ["--controller", "qp,stiffness"], "--controller", "stiffness"),
+    ("scenario_time", ["--old-commit", "no-such-commit"], "--old-commit", "no-such-commit"),
 ]
 PROBE = """
 import contextlib, io, json, sys
