@@ -228,6 +228,9 @@ class EiquadprogSolver : public Solver {
     if (k > 0) x_.noalias() += Y_ * mu_;
     llt_.matrixU().solveInPlace(x_);
     if (!x_.allFinite()) return false;
+    // the held rows hold (to rounding): else the KKT system was too ill-conditioned to trust
+    for (Eigen::Index i = 0; i < n_eq; ++i)
+      if (std::abs(CE_.row(i).dot(x_) + ce0_[i]) > HELD_TOLERANCE * (1.0 + std::abs(ce0_[i]))) return false;
     const double mu_scale = 1.0 + (n_held > 0 ? mu_.tail(n_held).cwiseAbs().maxCoeff() : 0.0);
     for (Eigen::Index j = 0; j < n_held; ++j)
       if (mu_[n_eq + j] < -GUESS_TOLERANCE * mu_scale) return false;
@@ -235,13 +238,19 @@ class EiquadprogSolver : public Solver {
     slack_.noalias() += CI_ * x_;
     held_.assign(static_cast<size_t>(CI_.rows()), 0);
     for (int i : guess_) held_[static_cast<size_t>(i)] = 1;
-    for (Eigen::Index i = 0; i < CI_.rows(); ++i)
-      if (!held_[static_cast<size_t>(i)] && slack_[i] < -GUESS_TOLERANCE * (1.0 + std::abs(ci0_[i]))) return false;
+    for (Eigen::Index i = 0; i < CI_.rows(); ++i) {
+      const double scale = 1.0 + std::abs(ci0_[i]);
+      if (held_[static_cast<size_t>(i)] ? std::abs(slack_[i]) > HELD_TOLERANCE * scale
+                                        : slack_[i] < -GUESS_TOLERANCE * scale)
+        return false;
+    }
     return true;
   }
 
   /// How far (relative) a slack or a multiplier may fall below 0 and still count as rounding.
   static constexpr double GUESS_TOLERANCE = 1e-10;
+  /// How far (relative) a held row may miss its bound, once solved (an ill-conditioned KKT system misses more).
+  static constexpr double HELD_TOLERANCE = 1e-9;
 
   eiquadprog::solvers::EiquadprogFast qp_;
   Eigen::MatrixXd Hd_, CE_, CI_;
