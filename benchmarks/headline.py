@@ -2,8 +2,8 @@
 
     python benchmarks/headline.py [--results benchmarks/results]
 
-Reads ``tick.json``, ``old_vs_new.json`` and ``peers.json`` from ``--results`` (whichever exist), prints one
-markdown section and writes it to ``headline.md`` there.  Targets: the wbc tick <= 0.67 x TSID's and <= 0.5 x
+Reads ``tick.json``, ``old_vs_new.json``, ``peers.json`` and ``scenario_time.json`` from ``--results`` (whichever
+exist), prints one markdown section and writes it to ``headline.md`` there.  Targets: the wbc tick <= 0.67 x TSID's and <= 0.5 x
 PlaCo's on the Panda (with and without a contact), <= 0.67 x TSID's on the quadruped and the humanoid; the
 pure-Python path >= 3x faster than at commit 884ef99.
 """
@@ -33,7 +33,8 @@ def peers_lines(data: dict) -> list[str]:
         best = min(wbc, key=lambda k: wbc[k]["p50_us"])
         e = wbc[best]
         peers = [f"{p} {fmt(parts[p]['p50_us'])} µs" for p in ("placo", "tsid") if parts.get(p, {}).get("status") == "ok"]
-        ratios = [f"{fmt(e.get(f'ratio_to_{p}'))} x {name} (target {t})" for p, name, t in
+        ratios = [f"{fmt(e.get(f'ratio_to_{p}'))} x {name} (paired per round {fmt(e.get(f'paired_ratio_to_{p}'))}; "
+                  f"target {t})" for p, name, t in
                   (("placo", "PlaCo", "≤ 0.5"), ("tsid", "TSID", "≤ 0.67")) if e.get(f"ratio_to_{p}") is not None]
         out.append(f"- {case}: {best} {fmt(e['p50_us'])} µs; {', '.join(peers) or 'no peer ran'}"
                    f"{': ' + ', '.join(ratios) if ratios else ''}.")
@@ -75,6 +76,18 @@ def tick_lines(data: dict) -> list[str]:
     return out + [""]
 
 
+def scenario_lines(data: dict) -> list[str]:
+    """The whole-scenario headline: compare.py's wall time in both trees."""
+    s, m = data["settings"], data["median_s"]
+    out = [f"**A whole scenario run** (`scenarios/compare.py`, {s['scenarios']}, {s['duration_s']:g} s each, the ten "
+           f"controllers both trees have; median wall time over {s['rounds']} interleaved rounds):", ""]
+    if m.get("old") and m.get("new"):
+        out.append(f"- commit {str(s['old_commit'])[:7]}: {m['old']:.1f} s; this tree: {m['new']:.1f} s; "
+                   f"old / new {fmt(data.get('old_over_new'), 3)}.")
+    out += [f"- {tree} failed: {why}" for tree, why in data.get("failed", {}).items()]
+    return out + [""]
+
+
 def main(argv: list[str] | None = None) -> str:
     """Print the headlines, write headline.md, and return the text."""
     p = script_parser(__doc__)
@@ -84,7 +97,8 @@ def main(argv: list[str] | None = None) -> str:
     folder = Path(args.results)
     lines = ["## Benchmark headlines", ""]
     found = False
-    for stem, make in (("peers", peers_lines), ("old_vs_new", old_new_lines), ("tick", tick_lines)):
+    for stem, make in (("peers", peers_lines), ("old_vs_new", old_new_lines), ("tick", tick_lines),
+                       ("scenario_time", scenario_lines)):
         path = folder / f"{stem}.json"
         if path.is_file():
             data = read_json(path)

@@ -223,6 +223,10 @@ def compare_case(prepared: Prepared, participants: list[Participant], args: argp
             if pe.get("status") == "ok":
                 e[f"ratio_to_{peer}"] = e["p50_us"] / pe["p50_us"]
                 e[f"ratio_to_{peer}_p95"] = e["p95_us"] / pe["p95_us"]
+                mine, theirs = e["p50_per_round_us"], pe["p50_per_round_us"]
+                if len(mine) == len(theirs):  # each round's two processes ran minutes apart at most: a drift of the
+                    # machine's speed between rounds cancels in their ratio
+                    e[f"paired_ratio_to_{peer}"] = float(np.median(np.divide(mine, theirs)))
                 e[f"max_tau_dev_to_{peer}_Nm"] = max_dev(done[label], done[peer])
     return entry
 
@@ -238,7 +242,9 @@ def markdown(run: Run, data: dict) -> list[str]:
     lines = run.markdown_header("wbc against PlaCo and TSID (benchmarks/peers_compare.py)")
     lines += [f"{s['ticks']} ticks per process, {s['rounds']} rounds (one process per participant per round, in "
               f"turn), warm-up {s['warmup']}. p50 / p95: the median over rounds of "
-              "each process's per-tick percentile (µs). Targets (issue 11): wbc <= 0.5 x PlaCo, <= 0.67 x TSID. "
+              "each process's per-tick percentile (µs); wbc / peer: the ratio of those medians; paired: the median "
+              "over rounds of each round's ratio (robust to the machine's speed drifting between rounds). "
+              "Targets (issue 11): wbc <= 0.5 x PlaCo, <= 0.67 x TSID. "
               f"Equal-problem check: {s['check_ticks']} ticks, tolerance {CHECK_TOL:g} N m against {s['reference']}. "
               "Differences between the problems: PEERS.md.", ""]
     rows, notes = [], []
@@ -248,7 +254,7 @@ def markdown(run: Run, data: dict) -> list[str]:
                 notes.append(f"- {case}, {label}: {e['reason']}")
                 continue
             rows.append([case, label, e["p50_us"], e["p95_us"], e.get("ratio_to_placo"), e.get("ratio_to_tsid"),
-                         e.get("max_tau_dev_to_placo_Nm"), e.get("max_tau_dev_to_tsid_Nm"),
+                         e.get("paired_ratio_to_placo"), e.get("paired_ratio_to_tsid"), e.get("max_tau_dev_to_placo_Nm"), e.get("max_tau_dev_to_tsid_Nm"),
                          r["check"]["max_tau_dev_Nm"].get(label), e["failed_ticks"]])
         c = r["check"]
         if c.get("passed"):
@@ -258,7 +264,8 @@ def markdown(run: Run, data: dict) -> list[str]:
         for label, e in r["participants"].items():
             if e.get("left_out"):
                 notes.append(f"- {case}, {label} left out: {'; '.join(e['left_out'])}")
-    lines += markdown_table(["case", "participant", "p50", "p95", "wbc / PlaCo", "wbc / TSID", "max abs Δτ to PlaCo",
+    lines += markdown_table(["case", "participant", "p50", "p95", "wbc / PlaCo", "wbc / TSID", "paired wbc / PlaCo",
+                             "paired wbc / TSID", "max abs Δτ to PlaCo",
                              "max abs Δτ to TSID", "check abs Δτ", "failed"], rows)
     return lines + ([""] + notes if notes else [])
 

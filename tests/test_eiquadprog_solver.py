@@ -1,14 +1,18 @@
 """The native eiquadprog back end (``wbc.native.EiquadprogSolver``, native/src/solvers.cpp): each solve first
-tries the last solve's active set through one KKT solve and keeps it only when it is optimal.  Oracle: a fresh
-solver (eiquadprog from scratch) on the same QP, and the KKT conditions themselves."""
+tries the last solve's active set through one KKT solve and keeps it only when it is optimal; equality rows
+that eiquadprog refuses as dependent go to proxsuite.  Oracles: a fresh solver (eiquadprog from scratch) on the
+same QP, the KKT conditions themselves, proxsuite's solution."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wbc import native
+from tasks import ForceRegularization, FrameTask, PointContact, PostureTask, TorqueLimits, TorqueRegularization
+from tests.conftest import cached_robot
+from tests.test_native import panda_pose
 from tests.test_solvers import reference_qp
+from wbc import QPController, native
 
 pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason=native.UNAVAILABLE)
 
@@ -107,3 +111,47 @@ def test_dependent_held_rows_fall_back_to_eiquadprog():
     assert out.iterations > 0 and (out.ok, out.status) == (ref.ok, ref.status)
     if ref.ok:
         np.testing.assert_allclose(out.x, ref.x, rtol=0, atol=1e-12)
+
+
+def test_dependent_equalities_eiquadprog_refuses_are_solved_by_proxsuite():
+    """Equality rows of which one is the sum of two others (exactly, in floating point): eiquadprog refuses them
+    as redundant; the back end then solves the same QP with proxsuite, and says so in its status."""
+    H = np.diag([2.0, 3.0, 4.0, 5.0])
+    g = np.array([1.0, -1.0, 0.5, 0.0])
+    A = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]])
+    b = np.array([1.0, 2.0, 3.0])
+    C, l, u = np.array([[0.0, 0.0, 1.0, 1.0]]), np.array([-np.inf]), np.array([-1.0])
+    out = native.EiquadprogSolver().solve(H, g, A, b, C, l, u)
+    assert out.ok and out.status.startswith("EIQUADPROG_FAST_REDUNDANT_EQUALITIES, then proxsuite"), out.status
+    # oracle: the independent rows alone give the same optimum (the third row is implied)
+    ref = fresh(H, g, A[:2], b[:2], C, l, u)
+    np.testing.assert_allclose(out.x, ref, rtol=0, atol=1e-8)
+    assert kkt_violation(out.x, H, g, A, b, C, l, u) < 1e-8
+
+
+def test_two_point_contacts_on_one_tool_solve_on_either_path():
+    """A controller whose contact rows are dependent (two point contacts at the same frame, the case of several
+    corners of one rigid sole): with eiquadprog it solves (through proxsuite) and agrees with proxsuite's own."""
+    panda = cached_robot("panda", "table")
+    table = panda.surface("table")
+
+    def make():
+        contacts = [PointContact.on_surface(name, panda.tool_frame, table, mu=0.5, offset=panda.tool_radius)
+                    for name in ("a", "b")]
+        tasks = [FrameTask(panda.tool_frame, orientation=panda_pose(panda).rotation, mask=(0, 0, 0, 1, 1, 1)),
+                 PostureTask(panda.q0, weight=1e-3),
+                 TorqueRegularization(1e-6), ForceRegularization(1e-4)]
+        return tasks, contacts, [TorqueLimits(panda.torque_limits)]
+
+    q, v = panda.q0, np.zeros(panda.nv)
+    reference = QPController(panda, *make(), path="python").compute(q, v)
+    assert reference.ok, reference.message
+    for path in ("python", "native"):
+        for eliminate in (False, True):
+            ctrl = QPController(panda, *make(), path=path, solver="eiquadprog", eliminate_torques=eliminate)
+            for _ in range(3):  # the next ticks solve the same way (no stale active set)
+                res = ctrl.compute(q, v)
+                assert res.ok, (path, eliminate, res.message)
+                np.testing.assert_allclose(res.tau, reference.tau, rtol=1e-6, atol=1e-6)
+                if path == "native":  # the rows really are the ones eiquadprog refuses
+                    assert ctrl._native.solver_status.startswith("EIQUADPROG_FAST_REDUNDANT_EQUALITIES, then")

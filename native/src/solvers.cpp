@@ -162,6 +162,16 @@ class EiquadprogSolver : public Solver {
     out.ok = status == eiquadprog::solvers::EIQUADPROG_FAST_OPTIMAL;
     out.iterations = qp_.getIteratios();
     guess_valid_ = out.ok;
+    if (status == eiquadprog::solvers::EIQUADPROG_FAST_REDUNDANT_EQUALITIES) {
+      // dependent equality rows (several point contacts on one rigid body): proxsuite takes them
+      if (!redundant_) redundant_ = std::make_unique<ProxsuiteSolver>(SolverSettings());
+      const SolveResult r = redundant_->solve(H, g, A, b, C, l, u, false);
+      out.ok = r.ok;
+      out.iterations += r.iterations;
+      out.status = "EIQUADPROG_FAST_REDUNDANT_EQUALITIES, then proxsuite: " + r.status;
+      x_ = redundant_->x();
+      return out;
+    }
     if (out.ok) {  // the next solve first tries this active set
       guess_.clear();
       const auto& active = qp_.getActiveSet();
@@ -184,6 +194,7 @@ class EiquadprogSolver : public Solver {
   void reset() override {
     guess_valid_ = false;
     guess_.clear();
+    if (redundant_) redundant_->reset();
   }
 
   const Eigen::VectorXd& x() const override { return x_; }
@@ -265,6 +276,7 @@ class EiquadprogSolver : public Solver {
   Eigen::LLT<Eigen::MatrixXd> llt_, llt_S_;
   Eigen::MatrixXd Y_, S_;
   Eigen::VectorXd w_, n0_, mu_, slack_;
+  std::unique_ptr<ProxsuiteSolver> redundant_;  // solves what eiquadprog refuses for dependent equality rows
 };
 
 }  // namespace

@@ -10,11 +10,14 @@
 //   H + 1e-10 I is solved (wbc.solvers' PD_EPSILON, the ε its quadprog and DAQP back ends add); each
 //   two-sided row becomes two one-sided rows, and a side whose bound is infinite (±1e20 or beyond) is left
 //   out (it is never active; a side past ±1e20 the other way stands as ±1e20).  Rows of A
-//   that are all zero with b = 0 (0 = 0) are left out: the solver refuses redundant equalities.  Each solve
+//   that are all zero with b = 0 (0 = 0) are left out; when eiquadprog still refuses the equalities as
+//   dependent (several point contacts on one rigid body), proxsuite (its default settings, warm-started across
+//   such solves) solves the same problem, and the solver's status string says so.  Each solve
 //   first tries the active set of the last one: the equality-constrained QP with those inequalities held is
 //   solved through its KKT system, and kept when it satisfies every optimality condition (iterations 0);
 //   else eiquadprog solves from scratch (a tick whose active set changed).  On these robots the active set
-//   rarely changes from one tick to the next, and the KKT solve costs a third to a fifth of eiquadprog's.
+//   rarely changes from one tick to the next, and the KKT solve costs 0.3 (Talos) to 0.75 (the free Panda) of
+//   eiquadprog's solve from scratch.
 #pragma once
 
 #include <Eigen/Core>
