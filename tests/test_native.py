@@ -551,7 +551,8 @@ def test_bad_time_type_and_raising_reference_match(panda):
 def test_each_reference_is_read_once_per_tick_on_every_kind_of_tick(panda):
     """compute's fast lane (the compiled path) reads each reference once per tick, as the Python path does,
     whatever the tick turns out to be: a good one, a non-finite q or t, a reference that raises, a q the call
-    refuses (not contiguous, a list, the wrong size), a measured force; and gives the same results.  (The lane
+    refuses (not contiguous, a list, the wrong size), a measured force (a usual one, a list, a NaN); and gives the
+    same results.  (The lane
     hands a refused or failed tick on from where it stopped: nothing is read twice.)"""
     def make(calls):
         def reference(t):
@@ -570,7 +571,8 @@ def test_each_reference_is_read_once_per_tick_on_every_kind_of_tick(panda):
     nan_q[1] = np.nan
     ticks = [(q, v, 0.01, None), (nan_q, v, 0.02, None), (q, v, float("nan"), None), (q, v, 0.05, None),
              (q[::-1].copy()[::-1], v, 0.06, None), (list(q), list(v), 0.07, None), (q[:-1], v, 0.08, None),
-             (q, v, 0.09, {"nowhere": np.zeros(3)}), (q, v, 0.10, None)]
+             (q, v, 0.09, {"nowhere": np.zeros(3)}), (q, v, 0.091, {"nowhere": [0.0, 0.0, 1.0]}),
+             (q, v, 0.092, {"nowhere": np.array([np.nan, 0.0, 1.0])}), (q, v, 0.10, None)]
     for k, (qk, vk, t, m) in enumerate(ticks):
         before_py, before_nat = len(calls_py), len(calls_nat)
         a, b = py.compute(qk, vk, t, m), nat.compute(qk, vk, t, m)

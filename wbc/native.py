@@ -31,28 +31,22 @@ becomes a view of it, so that its ``reset`` and reads see the C++ numbers).
 
 Status codes of a tick (``TickStatus`` in native/src/tick.hpp): ``OK``, ``INVALID_WEIGHT``,
 ``NONFINITE_REFERENCE``, ``SOLVER_FAILED`` (after the solver's own cold retry), ``NONFINITE_SOLUTION``,
-``NONFINITE_STATE`` (q, v or t holds a NaN or an inf: nothing run; the Python checks then say which).
+``NONFINITE_STATE`` (q, v or t holds a NaN or an inf: nothing run; the Python checks then say which), and
+``UNUSUAL_MEASUREMENT`` from ``run_fast`` only (a measured force that is not a C-contiguous float64 3-vector of
+finite numbers in a dict: nothing written or run; the Python checks then say what it is).
 ``wbc.qp_controller`` maps them to ``wbc.Status`` and, on the rare failing tick, copies the native rows
 into the Python formulation (``export``) and runs its Python fallbacks on them.
 
 Solvers: ``"proxsuite"`` (dense ProxQP, the settings of ``wbc.solvers.ProxsuiteSolver``, workspace kept,
 warm start, one cold retry) and ``"eiquadprog"`` (eiquadprog-fast, TSID's active-set solver, on H + 1e-10 I
-like the Python back ends that need a definite H).  ``EiquadprogSolver`` runs the latter on the Python path.
-The default stays proxsuite, from these measurements: eiquadprog solves the Panda cases of issue 11 faster
-(p50 over 6,000 recorded ticks, τ eliminated: 2.9 against 13.7 µs with a contact, 1.3 against 5.7 µs free;
-τ kept: 13.3 against 18.9 and 5.3 against 10.7; one active-set pass against 2 to 2.4 proxsuite
-iterations), but run as the back end of the whole test suite it turned a feasible tick with linearly
-dependent equality rows into a failure (it refuses redundant equalities; the fallback then relaxed it),
-and its ε costs accuracy (2e-8 N m off the gravity torques of a posture-only Panda at rest, where proxsuite
-is exact to 1e-15).  Ask for it by name where the problem is known to be well posed.  With the per-tick
-Python cut down (the checks and input reading in C++), the whole native tick on the Panda with a contact
-costs, p50 under a load average of about 3 on the 2-core machine (benchmarks/tick.py, 2,000 ticks):
-τ kept + proxsuite (the defaults) 33.5 µs, τ eliminated + proxsuite 29.6, τ kept + eiquadprog 26.1,
-τ eliminated + eiquadprog 23.3 (free: 25.8, 22.2, 20.4, 17.9); the same session's TSID ran its tick of
-the same problem in 31.0 µs (benchmarks/peers_compare.py).  τ eliminated + eiquadprog is the fast
-configuration, ahead of TSID; the defaults stay (proxsuite, τ kept): eiquadprog as a default would need a
-fallback for the redundant equalities it refuses and costs 1e-9 to 2e-8 N m of accuracy, and either
-change moves every recorded result; name them where the speed matters.
+like the Python back ends that need a definite H; the last solve's active set tried first through one KKT
+solve; dependent equality rows handed to proxsuite: native/src/solvers.hpp).  ``EiquadprogSolver`` runs the
+latter on the Python path.  τ eliminated + eiquadprog is the fastest configuration on every benchmark case
+(benchmarks/results/tick.md, peers.md); the defaults stay proxsuite with τ kept: eiquadprog's ε picks one
+optimum where H is only semidefinite (2e-8 N m off the gravity torques of a posture-only Panda at rest, where
+proxsuite is exact to 1e-15), proxsuite reaches its iteration cap on an ill-conditioned stance problem in the
+eliminated form (tests/test_legged.py), and either switch moves every committed result.  Name them where the
+speed matters.
 
 The extension is compiled against exact releases of libpinocchio, proxsuite, eiquadprog and cmeel-boost
 (pyproject.toml); their shared libraries carry no version, so it is loaded only when the installed releases
@@ -107,7 +101,7 @@ if not UNAVAILABLE:
 AVAILABLE = _native is not None
 
 # the status codes of NativeTick.tick (native/src/tick.hpp)
-OK, INVALID_WEIGHT, NONFINITE_REFERENCE, SOLVER_FAILED, NONFINITE_SOLUTION, NONFINITE_STATE = range(6)
+OK, INVALID_WEIGHT, NONFINITE_REFERENCE, SOLVER_FAILED, NONFINITE_SOLUTION, NONFINITE_STATE, UNUSUAL_MEASUREMENT = range(7)
 
 #: the back ends the native tick runs (module docstring: why proxsuite stays the default)
 SOLVERS = ("proxsuite", "eiquadprog")
@@ -452,6 +446,7 @@ class NativeQP:
         self._tick.bind_buffers(self.inputs, self.states, self.x, f.state.M, f.state.h, f.Jf, self.q_last, self.info)
         self._tick.bind_inputs(scalars, arrays, references, measured, ConstantReference, _assign_parts)
         self._run = self._tick.run
+        self._run_fast = self._tick.run_fast  # QPController.compute's fast lane
         self.solver_name = self._tick.solver_name
         self.call_time = 0.0  # seconds of the last tick's call into C++ (inputs included)
 

@@ -144,7 +144,7 @@ class QPController(Controller):
         self._fast_lane = (self._native_checks and self._native_conditioning and cls.compute is QPController.compute
                            and cls._checked is QPController._checked and cls._result is QPController._result
                            and cls.singularity_check is QPController.singularity_check)
-        self._run = self._native._run if self._fast_lane else None
+        self._run = self._native._run_fast if self._fast_lane else None
 
     @property
     def contacts(self) -> list[Contact]:
@@ -232,17 +232,18 @@ class QPController(Controller):
         return self.safe_result(q, v, Status.NONFINITE_REFERENCE, f"non-finite target in {bad or 'contact rows'}")
 
     def compute(self, q, v, t: float = 0.0, measured_forces: Mapping[str, np.ndarray] | None = None) -> ControlResult:
-        """``Controller.compute``; on the compiled path with the usual inputs and no measured force, its fast lane:
-        one call into C++ writes the inputs (numpy's floating-point errors silenced while the references run),
-        checks q, v and t and runs the tick, and an OK tick's result is read out without the Python checks (made
-        in C++).  Anything else — an input the call refuses, a tick that is not OK — is handed on to the usual
-        way from where the tick stopped, so that each reference is read at most once per tick."""
-        if not self._fast_lane or measured_forces:
+        """``Controller.compute``; on the compiled path with the usual inputs, its fast lane: one call into C++
+        checks the measured forces (a dict of finite float64 3-vectors), writes the inputs (numpy's floating-point
+        errors silenced while the references run), checks q, v and t and runs the tick, and an OK tick's result
+        is read out without the Python checks (made in C++).  Anything else — an input the call refuses, a tick
+        that is not OK — is handed on to the usual way from where the tick stopped, so that each reference is
+        read at most once per tick."""
+        if not self._fast_lane:
             return Controller.compute(self, q, v, t, measured_forces)
         start = time.perf_counter()
         token = silence_float_errors()  # the references are Python code: numpy prints nothing during the tick
-        try:
-            code = self._run(q, v, t, _NO_MEASUREMENTS)  # refuses q, v that are not contiguous float64 (TypeError)
+        try:  # refuses q, v that are not contiguous float64 (TypeError)
+            code = self._run(q, v, t, _NO_MEASUREMENTS if measured_forces is None else measured_forces)
         except Exception as exc:  # nothing was solved
             restore_float_errors(token)
             if not self._usual_inputs(q, v, t):
@@ -250,6 +251,8 @@ class QPController(Controller):
             result = self._guarded(q, v, self._raised_while_writing_inputs, q, v, t, exc)
         else:
             restore_float_errors(token)
+            if code == native.UNUSUAL_MEASUREMENT:  # nothing written or run: the usual checks say what it is
+                return Controller.compute(self, q, v, t, measured_forces)
             if code == native.OK:
                 result = self._native_ok(q, v, start)
             elif code == native.NONFINITE_STATE:  # the tick ran nothing past its inputs: the usual checks say which

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -331,6 +332,34 @@ struct PyTick {
     return run(q, v, t);
   }
 
+  /// ``run_with_inputs`` for the fast lane of QPController.compute: ``measured`` must be a dict whose values are
+  /// all C-contiguous float64 arrays of three finite numbers (what the Python path's clean_measurements keeps as
+  /// they are), else TICK_UNUSUAL_MEASUREMENT is returned before anything is written or run.
+  int run_fast(ConstVector q, ConstVector v, double t, nb::handle measured) {
+    if (!PyDict_CheckExact(measured.ptr())) return wbc::TICK_UNUSUAL_MEASUREMENT;
+    PyObject *key, *value;
+    Py_ssize_t pos = 0;
+    while (PyDict_Next(measured.ptr(), &pos, &key, &value))
+      if (!finite_3_vector(value)) return wbc::TICK_UNUSUAL_MEASUREMENT;
+    return run_with_inputs(q, v, t, measured);
+  }
+
+  static bool finite_3_vector(PyObject* value) {
+    if (!PyObject_CheckBuffer(value)) return false;
+    Py_buffer b;
+    if (PyObject_GetBuffer(value, &b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
+      PyErr_Clear();
+      return false;
+    }
+    bool ok = b.itemsize == 8 && b.format && std::strcmp(b.format, "d") == 0 && b.ndim == 1 && b.shape[0] == 3;
+    if (ok) {
+      const double* d = static_cast<const double*>(b.buf);
+      ok = std::isfinite(d[0]) && std::isfinite(d[1]) && std::isfinite(d[2]);
+    }
+    PyBuffer_Release(&b);
+    return ok;
+  }
+
   double* info_ = nullptr;  // the bound info buffer (TickInfo)
 
   int run(ConstVector q, ConstVector v, double t) {
@@ -450,6 +479,9 @@ NB_MODULE(_native, m) {
            "The sources of the per-tick inputs, read from the Python pieces by ``run`` (wbc/native.py).")
       .def("run", &PyTick::run_with_inputs, "q"_a.noconvert(), "v"_a.noconvert(), "t"_a, "measured"_a,
            "Write the inputs (bind_inputs) at time t (s) with the measured forces, then tick (see ``tick``).")
+      .def("run_fast", &PyTick::run_fast, "q"_a.noconvert(), "v"_a.noconvert(), "t"_a, "measured"_a,
+           "``run`` when ``measured`` is a dict of C-contiguous float64 3-vectors of finite numbers, else status 6 "
+           "(nothing written or run): QPController.compute's fast lane.")
       .def("tick", &PyTick::run, "q"_a.noconvert(), "v"_a.noconvert(), "t"_a,
            "One tick at (q, v) and time t (s): returns the status code (0 ok, 1 invalid weight, 2 non-finite "
            "reference, 3 solver failed, 4 non-finite solution, 5 non-finite q or v or t: nothing run); x is "
