@@ -107,10 +107,11 @@ def wbc_participants(paths: list[str], formulations: list[str], solvers: list[st
 
 
 def reference_label(participants: list[Participant]) -> str | None:
-    """The check's reference: wbc's pure-Python tick with τ eliminated (the most accurate formulation without a
-    torque cost), proxsuite if it runs, else the first wbc participant."""
+    """The check's reference: wbc with τ eliminated (the most accurate formulation without a torque cost), the
+    pure-Python tick before the compiled one, proxsuite before another back end; else the first wbc participant."""
     wbc = [p.label for p in participants if p.peer is None and not p.skip]
-    for wanted in ("wbc python/eliminated/proxsuite", "wbc python/eliminated/"):
+    for wanted in ("wbc python/eliminated/proxsuite", "wbc python/eliminated/", "wbc native/eliminated/proxsuite",
+                   "wbc native/eliminated/"):
         for label in wbc:
             if label.startswith(wanted):
                 return label
