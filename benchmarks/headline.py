@@ -33,8 +33,8 @@ def peers_lines(data: dict) -> list[str]:
         best = min(wbc, key=lambda k: wbc[k]["p50_us"])
         e = wbc[best]
         peers = [f"{p} {fmt(parts[p]['p50_us'])} µs" for p in ("placo", "tsid") if parts.get(p, {}).get("status") == "ok"]
-        ratios = [f"{fmt(e.get(f'ratio_to_{p}'))} x {name} (paired per round {fmt(e.get(f'paired_ratio_to_{p}'))}; "
-                  f"target {t})" for p, name, t in
+        ratios = [f"{fmt(e.get(f'ratio_to_{p}'))} x {name} (paired per round {fmt(e.get(f'paired_ratio_to_{p}'))}, "
+                  f"best rounds {fmt(e.get(f'best_ratio_to_{p}'))}; target {t})" for p, name, t in
                   (("placo", "PlaCo", "≤ 0.5"), ("tsid", "TSID", "≤ 0.67")) if e.get(f"ratio_to_{p}") is not None]
         out.append(f"- {case}: {best} {fmt(e['p50_us'])} µs; {', '.join(peers) or 'no peer ran'}"
                    f"{': ' + ', '.join(ratios) if ratios else ''}.")
@@ -51,8 +51,8 @@ def old_new_lines(data: dict) -> list[str]:
             continue
         parts = r["participants"]
         old = parts.get("old", {})
-        news = [f"{k[4:]} {fmt(v.get('ratio_old_over_new'))}" for k, v in parts.items()
-                if k != "old" and v.get("status") == "ok"]
+        news = [f"{k[4:]} {fmt(v.get('ratio_old_over_new'))} (best rounds {fmt(v.get('best_ratio_old_over_new'))})"
+                for k, v in parts.items() if k != "old" and v.get("status") == "ok"]
         out.append(f"- {case}: old {fmt(old.get('p50_us'))} µs; {', '.join(news)}.")
     return out + [""]
 

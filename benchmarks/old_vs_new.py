@@ -176,7 +176,7 @@ def summarise(per: dict[str, list], why: dict[str, str]) -> dict:
         rounds = [summary(o["total"]) for o in outs]
         e = {"status": "ok", "rounds": len(outs), "failed_ticks": int(max((~o["ok"]).sum() for o in outs)),
              "p50_us": float(np.median([x["p50"] for x in rounds])), "p95_us": float(np.median([x["p95"] for x in rounds])),
-             "p50_per_round_us": [x["p50"] for x in rounds],
+             "p50_per_round_us": [x["p50"] for x in rounds], "p50_best_us": float(min(x["p50"] for x in rounds)),
              "parts_p50_us": {part: float(np.median([summary(o[part])["p50"] for o in outs]))
                               for part in ("update", "assembly", "solve")}}
         if old and label != "old":
@@ -187,6 +187,7 @@ def summarise(per: dict[str, list], why: dict[str, str]) -> dict:
     for label, e in entry["participants"].items():
         if label != "old" and e.get("status") == "ok" and base.get("status") == "ok":
             e["ratio_old_over_new"] = base["p50_us"] / e["p50_us"]
+            e["best_ratio_old_over_new"] = base["p50_best_us"] / e["p50_best_us"]  # each tree's fastest round
             e["meets_3x"] = bool(e["ratio_old_over_new"] >= 3.0)
     return entry
 
@@ -196,8 +197,8 @@ def markdown(run: Run, data: dict) -> list[str]:
     s = data["settings"]
     lines = run.markdown_header("Old vs new pure-Python tick (benchmarks/old_vs_new.py)")
     lines += [f"Old: {s['old_tree']} at {s['old_commit']}; {s['ticks']} ticks, {s['rounds']} interleaved rounds of one "
-              "process each. Times: the median over rounds of each process's per-tick p50 / p95 (µs). Target: old / new "
-              ">= 3.", ""]
+              "process each. Times: the median over rounds of each process's per-tick p50 / p95 (µs); best p50: the "
+              "fastest round's (the machine's speed may change between rounds). Target: old / new >= 3.", ""]
     rows, notes = [], []
     for case, r in data["cases"].items():
         if r["status"] != "ok":
@@ -208,10 +209,11 @@ def markdown(run: Run, data: dict) -> list[str]:
                 notes.append(f"- {case} {label}: {e['reason']}")
                 continue
             parts = e["parts_p50_us"]
-            rows.append([case, label, e["p50_us"], e["p95_us"], parts["update"], parts["assembly"], parts["solve"],
-                         e.get("ratio_old_over_new"), e.get("max_tau_dev_to_old_Nm"), e["failed_ticks"]])
-    lines += markdown_table(["case", "tree configuration", "p50", "p95", "update", "assembly", "solve", "old / new",
-                             "max abs Δτ to old (N m)", "failed"], rows)
+            rows.append([case, label, e["p50_us"], e["p95_us"], e["p50_best_us"], parts["update"], parts["assembly"],
+                         parts["solve"], e.get("ratio_old_over_new"), e.get("best_ratio_old_over_new"),
+                         e.get("max_tau_dev_to_old_Nm"), e["failed_ticks"]])
+    lines += markdown_table(["case", "tree configuration", "p50", "p95", "best p50", "update", "assembly", "solve",
+                             "old / new", "best old / best new", "max abs Δτ to old (N m)", "failed"], rows)
     return lines + ([""] + notes if notes else [])
 
 

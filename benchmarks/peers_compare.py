@@ -209,7 +209,8 @@ def compare_case(prepared: Prepared, participants: list[Participant], args: argp
         last = runs[p.label][-1]
         e = {"status": "ok", "rounds": len(per_round), "p50_us": float(np.median([x["p50"] for x in per_round])),
              "p95_us": float(np.median([x["p95"] for x in per_round])),
-             "p50_per_round_us": [x["p50"] for x in per_round], "failed_ticks": int((~last["ok"]).sum()),
+             "p50_per_round_us": [x["p50"] for x in per_round], "p50_best_us": float(min(x["p50"] for x in per_round)),
+             "failed_ticks": int((~last["ok"]).sum()),
              "notes": last["meta"].get("notes", []), "left_out": last["meta"].get("left_out", []),
              "versions": {k: last["meta"][k] for k in ("placo", "tsid", "pinocchio", "python", "wbc", "path_ran")
                           if k in last["meta"]}}
@@ -224,6 +225,7 @@ def compare_case(prepared: Prepared, participants: list[Participant], args: argp
             if pe.get("status") == "ok":
                 e[f"ratio_to_{peer}"] = e["p50_us"] / pe["p50_us"]
                 e[f"ratio_to_{peer}_p95"] = e["p95_us"] / pe["p95_us"]
+                e[f"best_ratio_to_{peer}"] = e["p50_best_us"] / pe["p50_best_us"]
                 mine, theirs = e["p50_per_round_us"], pe["p50_per_round_us"]
                 if len(mine) == len(theirs):  # each round's two processes ran minutes apart at most: a drift of the
                     # machine's speed between rounds cancels in their ratio
@@ -244,7 +246,8 @@ def markdown(run: Run, data: dict) -> list[str]:
     lines += [f"{s['ticks']} ticks per process, {s['rounds']} rounds (one process per participant per round, in "
               f"turn), warm-up {s['warmup']}. p50 / p95: the median over rounds of "
               "each process's per-tick percentile (µs); wbc / peer: the ratio of those medians; paired: the median "
-              "over rounds of each round's ratio (robust to the machine's speed drifting between rounds). "
+              "over rounds of each round's ratio (robust to the machine's speed drifting between rounds); best: "
+              "the fastest round's p50 of each, and their ratio (the machine alternated between two speeds). "
               "Targets (issue 11): wbc <= 0.5 x PlaCo, <= 0.67 x TSID. "
               f"Equal-problem check: {s['check_ticks']} ticks, tolerance {CHECK_TOL:g} N m against {s['reference']}. "
               "Differences between the problems: PEERS.md.", ""]
@@ -254,9 +257,10 @@ def markdown(run: Run, data: dict) -> list[str]:
             if e["status"] != "ok":
                 notes.append(f"- {case}, {label}: {e['reason']}")
                 continue
-            rows.append([case, label, e["p50_us"], e["p95_us"], e.get("ratio_to_placo"), e.get("ratio_to_tsid"),
-                         e.get("paired_ratio_to_placo"), e.get("paired_ratio_to_tsid"), e.get("max_tau_dev_to_placo_Nm"), e.get("max_tau_dev_to_tsid_Nm"),
-                         r["check"]["max_tau_dev_Nm"].get(label), e["failed_ticks"]])
+            rows.append([case, label, e["p50_us"], e["p95_us"], e["p50_best_us"], e.get("ratio_to_placo"),
+                         e.get("ratio_to_tsid"), e.get("paired_ratio_to_placo"), e.get("paired_ratio_to_tsid"),
+                         e.get("best_ratio_to_placo"), e.get("best_ratio_to_tsid"), e.get("max_tau_dev_to_placo_Nm"),
+                         e.get("max_tau_dev_to_tsid_Nm"), r["check"]["max_tau_dev_Nm"].get(label), e["failed_ticks"]])
         c = r["check"]
         if c.get("passed"):
             verdicts = ", ".join(f"{k} {'agrees' if ok else 'DIFFERS'} ({c['max_tau_dev_Nm'][k]:.2g} N m)"
@@ -265,8 +269,9 @@ def markdown(run: Run, data: dict) -> list[str]:
         for label, e in r["participants"].items():
             if e.get("left_out"):
                 notes.append(f"- {case}, {label} left out: {'; '.join(e['left_out'])}")
-    lines += markdown_table(["case", "participant", "p50", "p95", "wbc / PlaCo", "wbc / TSID", "paired wbc / PlaCo",
-                             "paired wbc / TSID", "max abs Δτ to PlaCo",
+    lines += markdown_table(["case", "participant", "p50", "p95", "best p50", "wbc / PlaCo", "wbc / TSID",
+                             "paired wbc / PlaCo", "paired wbc / TSID", "best wbc / PlaCo", "best wbc / TSID",
+                             "max abs Δτ to PlaCo",
                              "max abs Δτ to TSID", "check abs Δτ", "failed"], rows)
     return lines + ([""] + notes if notes else [])
 

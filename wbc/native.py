@@ -100,8 +100,9 @@ if not UNAVAILABLE:
         UNAVAILABLE = f"wbc._native does not load: {exc}"
 AVAILABLE = _native is not None
 
-# the status codes of NativeTick.tick (native/src/tick.hpp)
-OK, INVALID_WEIGHT, NONFINITE_REFERENCE, SOLVER_FAILED, NONFINITE_SOLUTION, NONFINITE_STATE, UNUSUAL_MEASUREMENT = range(7)
+# the status codes of NativeTick.tick and .run_fast (native/src/tick.hpp)
+(OK, INVALID_WEIGHT, NONFINITE_REFERENCE, SOLVER_FAILED, NONFINITE_SOLUTION, NONFINITE_STATE,
+ UNUSUAL_MEASUREMENT) = range(7)
 
 #: the back ends the native tick runs (module docstring: why proxsuite stays the default)
 SOLVERS = ("proxsuite", "eiquadprog")
