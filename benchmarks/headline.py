@@ -2,10 +2,10 @@
 
     python benchmarks/headline.py [--results benchmarks/results]
 
-Reads ``tick.json``, ``old_vs_new.json``, ``peers.json`` and ``scenario_time.json`` from ``--results`` (whichever
-exist), prints one markdown section and writes it to ``headline.md`` there.  Targets: the wbc tick <= 0.67 x TSID's and <= 0.5 x
-PlaCo's on the Panda (with and without a contact), <= 0.67 x TSID's on the quadruped and the humanoid; the
-pure-Python path >= 3x faster than at commit 884ef99.
+Reads ``tick.json``, ``old_vs_new.json``, ``peers.json`` and ``scenario_time.json`` from ``--results``
+(whichever exist), prints one markdown section and writes it to ``headline.md`` there.  Targets: the wbc tick
+<= 0.67 x TSID's and <= 0.5 x PlaCo's on the Panda (with and without a contact), <= 0.67 x TSID's on the
+quadruped and the humanoid; the pure-Python path >= 3x faster than at commit 884ef99.
 """
 
 from __future__ import annotations
