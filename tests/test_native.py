@@ -552,8 +552,7 @@ def test_each_reference_is_read_once_per_tick_on_every_kind_of_tick(panda):
     """compute's fast lane (the compiled path) reads each reference once per tick, as the Python path does,
     whatever the tick turns out to be: a good one, a non-finite q or t, a reference that raises, a q the call
     refuses (not contiguous, a list, the wrong size), a measured force (a usual one, a list, a NaN); and gives the
-    same results.  (The lane
-    hands a refused or failed tick on from where it stopped: nothing is read twice.)"""
+    same results.  (The lane hands a refused or failed tick on from where it stopped: nothing is read twice.)"""
     def make(calls):
         def reference(t):
             calls.append(t)
