@@ -81,17 +81,45 @@ ISOLATED = ("import os, runpy, sys; "
             "runpy.run_path(worker, run_name='__main__')")
 
 
+def python_on(script: Path | str, isolated: bool) -> list[str]:
+    """The command that runs ``script`` with this interpreter, ``isolated`` from this tree's editable install
+    when it is to import another checkout (``ISOLATED``)."""
+    return [sys.executable, "-c", ISOLATED, str(script)] if isolated else [sys.executable, str(script)]
+
+
+def failure(r: subprocess.CompletedProcess) -> str:
+    """Why a process failed: the last line of its stderr, or its exit status."""
+    return (r.stderr.strip().splitlines() or [f"exit status {r.returncode}"])[-1]
+
+
+def add_old_tree_flags(p: argparse.ArgumentParser, baseline: str, work: str) -> None:
+    """--old-commit (``baseline``: what of it is compared), --old-tree and --work-dir (``work``: what goes there)."""
+    p.add_argument("--old-commit", default=DEFAULT_COMMIT, metavar="COMMIT",
+                   help=f"the commit whose {baseline} is the baseline (default: %(default)s, the session's start)")
+    p.add_argument("--old-tree", type=existing_folder, default=None, metavar="DIR",
+                   help="an existing checkout of the old code to use instead of a worktree of --old-commit")
+    p.add_argument("--work-dir", type=output_folder(), default=str(ROOT / "out" / "bench" / "old_vs_new"),
+                   metavar="DIR", help=f"where {work} go (default: %(default)s)")
+
+
+def old_tree(p: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[Path, str | None]:
+    """The old checkout (``--old-tree``, else the worktree of ``--old-commit`` under ``--work-dir``, made if
+    missing) and the commit it is at (None if it is not a git checkout)."""
+    sha = resolve_commit(p, args.old_commit) if args.old_tree is None else None
+    tree = Path(args.old_tree).resolve() if args.old_tree else old_worktree(sha, Path(args.work_dir))
+    return tree, git("rev-parse", "HEAD", cwd=tree) if (tree / ".git").exists() else None
+
+
 def run_worker(tree: Path, case_file: Path, out_file: Path, formulation: str, solver: str, warmup: int,
                isolated: bool) -> tuple[dict | None, str]:
     """One worker process on ``tree`` (``isolated``: another checkout than this one, see ``ISOLATED``): (its
     output arrays, "") or (None, why it did not run)."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    start = [sys.executable, "-c", ISOLATED, str(WORKER)] if isolated else [sys.executable, str(WORKER)]
-    cmd = [*start, str(case_file), str(out_file), "--formulation", formulation, "--solver", solver,
-           "--warmup", str(warmup), "--expect-tree", str(tree)]
+    cmd = [*python_on(WORKER, isolated), str(case_file), str(out_file), "--formulation", formulation,
+           "--solver", solver, "--warmup", str(warmup), "--expect-tree", str(tree)]
     r = subprocess.run(cmd, env=env, check=False, capture_output=True, text=True, cwd=str(tree))
     if r.returncode != 0:
-        return None, (r.stderr.strip().splitlines() or [f"exit status {r.returncode}"])[-1]
+        return None, failure(r)
     z = np.load(out_file)
     return {k: z[k] for k in z.files}, ""
 
@@ -99,13 +127,7 @@ def run_worker(tree: Path, case_file: Path, out_file: Path, formulation: str, so
 def parser() -> argparse.ArgumentParser:
     """The command line (each flag checked when parsed)."""
     p = script_parser(__doc__)
-    p.add_argument("--old-commit", default=DEFAULT_COMMIT, metavar="COMMIT",
-                   help="the commit whose pure-Python tick is the baseline (default: %(default)s, the session's start)")
-    p.add_argument("--old-tree", type=existing_folder, default=None, metavar="DIR",
-                   help="an existing checkout of the old code to use instead of a worktree of --old-commit")
-    p.add_argument("--work-dir", type=output_folder(), default=str(ROOT / "out" / "bench" / "old_vs_new"),
-                   metavar="DIR", help="where the worktree, the case files and the workers' outputs go "
-                                       "(default: %(default)s)")
+    add_old_tree_flags(p, "pure-Python tick", "the worktree, the case files and the workers' outputs")
     add_ticks(p, 5000)
     add_rounds(p, 5, "rounds of one process per configuration, interleaved")
     add_warmup(p)
@@ -123,11 +145,9 @@ def main(argv: list[str] | None = None) -> dict:
     """Run the benchmark (see the module docstring) and return its JSON data."""
     p = parser()
     args = parse(p, argv)
-    sha = resolve_commit(p, args.old_commit) if args.old_tree is None else None
     run = Run("benchmarks/old_vs_new.py", argv)
     work = Path(args.work_dir)
-    tree = Path(args.old_tree).resolve() if args.old_tree else old_worktree(sha, work)
-    old_head = git("rev-parse", "HEAD", cwd=tree) if (tree / ".git").exists() else None
+    tree, old_head = old_tree(p, args)
     participants = [("old", tree, "full", "proxsuite")] + [
         (f"new {c}", ROOT, *c.split(":")) for c in args.configs]
     results = {"settings": {"ticks": args.ticks, "rounds": args.rounds, "warmup": args.warmup, "cases": args.cases,

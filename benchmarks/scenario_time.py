@@ -20,16 +20,15 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from scenarios.cli.flags import existing_folder, output_folder, parse, positive_float, script_parser
+from scenarios.cli.flags import parse, positive_float, script_parser
 from scenarios.cli.output import progress
 
-from old_vs_new import DEFAULT_COMMIT, ISOLATED, git, old_worktree, resolve_commit
+from old_vs_new import add_old_tree_flags, failure, old_tree, python_on
 from options import add_out, add_rounds, name_list
 from report import RESULTS, ROOT, Run, markdown_table, write
 
@@ -43,12 +42,7 @@ SCRIPT = "scenarios/compare.py"
 def parser():
     """The command line (each flag checked when parsed)."""
     p = script_parser(__doc__)
-    p.add_argument("--old-commit", default=DEFAULT_COMMIT, metavar="COMMIT",
-                   help="the commit whose compare.py is the baseline (default: %(default)s)")
-    p.add_argument("--old-tree", type=existing_folder, default=None, metavar="DIR",
-                   help="an existing checkout of the old code to use instead of a worktree of --old-commit")
-    p.add_argument("--work-dir", type=output_folder(), default=str(ROOT / "out" / "bench" / "old_vs_new"),
-                   metavar="DIR", help="where the worktree and the runs' outputs go (default: %(default)s)")
+    add_old_tree_flags(p, "compare.py", "the worktree and the runs' outputs")
     add_rounds(p, 2, "rounds of one run per tree, interleaved")
     p.add_argument("--duration", type=positive_float("s"), default=5.0, metavar="SECONDS",
                    help="simulated seconds per run, passed to compare.py (default: %(default)s)")
@@ -67,8 +61,7 @@ def imported_from(tree: Path, work: Path, isolated: bool) -> str:
     script = work / "imported_from.py"
     script.parent.mkdir(parents=True, exist_ok=True)
     script.write_text("import os, wbc\nprint(os.path.dirname(os.path.dirname(os.path.abspath(wbc.__file__))))\n")
-    start = [sys.executable, "-c", ISOLATED, str(script)] if isolated else [sys.executable, str(script)]
-    r = subprocess.run(start, env=dict(os.environ, PYTHONPATH=str(tree)), check=False, capture_output=True,
+    r = subprocess.run(python_on(script, isolated), env=dict(os.environ, PYTHONPATH=str(tree)), check=False, capture_output=True,
                        text=True, cwd=str(tree))
     return r.stdout.strip()
 
@@ -77,15 +70,13 @@ def run_compare(tree: Path, out_dir: Path, args, isolated: bool) -> tuple[float 
     """One ``compare.py`` process on ``tree``: (its wall time in s, "") or (None, why it failed)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
-    script = str(tree / SCRIPT)
-    start = [sys.executable, "-c", ISOLATED, script] if isolated else [sys.executable, script]
-    cmd = [*start, "--controller", ",".join(args.controller), "--scenarios", ",".join(args.scenarios),
+    cmd = [*python_on(tree / SCRIPT, isolated), "--controller", ",".join(args.controller), "--scenarios", ",".join(args.scenarios),
            "--duration", str(args.duration), "--out", str(out_dir)]
     t0 = time.perf_counter()
     r = subprocess.run(cmd, env=env, check=False, capture_output=True, text=True, cwd=str(tree))
     seconds = time.perf_counter() - t0
     if r.returncode != 0:
-        return None, (r.stderr.strip().splitlines() or [f"exit status {r.returncode}"])[-1]
+        return None, failure(r)
     return seconds, ""
 
 
@@ -93,11 +84,9 @@ def main(argv: list[str] | None = None) -> dict:
     """Run the benchmark (see the module docstring) and return its JSON data."""
     p = parser()
     args = parse(p, argv)
-    sha = resolve_commit(p, args.old_commit) if args.old_tree is None else None
     run = Run("benchmarks/scenario_time.py", argv)
     work = Path(args.work_dir)
-    tree = Path(args.old_tree).resolve() if args.old_tree else old_worktree(sha, work)
-    old_head = git("rev-parse", "HEAD", cwd=tree) if (tree / ".git").exists() else None
+    tree, old_head = old_tree(p, args)
     for root in (tree, ROOT):  # each process must run its own tree's wbc
         where = imported_from(root, work, isolated=root != ROOT)
         if Path(where or "/nonexistent").resolve() != root.resolve():
