@@ -246,7 +246,7 @@ class QPController(Controller):
             code = self._run(q, v, t, _NO_MEASUREMENTS if measured_forces is None else measured_forces)
         except Exception as exc:  # nothing was solved
             restore_float_errors(token)
-            if not self._usual_inputs(q, v, t):
+            if not (self._usual_state(q, v) and isinstance(t, (float, int))):
                 return Controller.compute(self, q, v, t, measured_forces)  # the usual checks say what is wrong
             result = self._guarded(q, v, self._raised_while_writing_inputs, q, v, t, exc)
         else:
@@ -264,11 +264,10 @@ class QPController(Controller):
         result.timings["total"] = time.perf_counter() - start
         return result
 
-    def _usual_inputs(self, q, v, t) -> bool:
-        """q and v contiguous float64 arrays of sizes nq and nv and t a number: what the fast lane's call takes."""
+    def _usual_state(self, q, v) -> bool:
+        """q and v contiguous float64 arrays of sizes nq and nv: what the compiled tick's calls take as they are."""
         return (type(q) is np.ndarray and type(v) is np.ndarray and q.dtype is _FLOAT64 and v.dtype is _FLOAT64
-                and (q.shape, v.shape) == self._state_shapes and q.flags.c_contiguous and v.flags.c_contiguous
-                and isinstance(t, (float, int)))
+                and (q.shape, v.shape) == self._state_shapes and q.flags.c_contiguous and v.flags.c_contiguous)
 
     def _native_ok(self, q: np.ndarray, v: np.ndarray, start: float) -> ControlResult:
         """The result of an OK tick of the fast lane (the call started at ``start``, ``time.perf_counter``)."""
@@ -306,9 +305,7 @@ class QPController(Controller):
         in s), the tick checks q and v itself and keeps the last finite q (``Controller._checked``'s checks,
         made in C++); any other input, or a q or v the tick refuses, goes through ``Controller._checked``."""
         n = self._native
-        if (not self._native_checks or type(q) is not np.ndarray or type(v) is not np.ndarray
-                or q.dtype is not _FLOAT64 or v.dtype is not _FLOAT64 or (q.shape, v.shape) != self._state_shapes
-                or not (q.flags.c_contiguous and v.flags.c_contiguous)):
+        if not (self._native_checks and self._usual_state(q, v)):
             return super()._checked(q, v, t, measured_forces)
         time_s = float(t)
         if time_s - time_s != 0.0:  # a NaN or an inf

@@ -125,7 +125,8 @@ class EiquadprogSolver : public Solver {
       if (u[i] < BIG) sides_.push_back(-static_cast<int>(i + 1));
     }
     const Eigen::Index m = static_cast<Eigen::Index>(sides_.size());
-    if (CI_.rows() != m || CI_.cols() != n || sides_ != last_sides_) {
+    const bool sides_changed = sides_ != last_sides_;  // then the guess names rows of another CI
+    if (CI_.rows() != m || CI_.cols() != n || sides_changed) {
       CI_.resize(m, n);
       ci0_.resize(m);
       C_unchanged = false;
@@ -151,7 +152,7 @@ class EiquadprogSolver : public Solver {
     }
     x_.resize(n);
     SolveResult out;
-    if (!guess_valid_ || sides_ != guess_sides_) guess_.clear();  // the guess names rows of another CI
+    if (!guess_valid_ || sides_changed) guess_.clear();
     if (guess_valid_ && solve_on_guess(g)) {
       out.ok = true;
       out.iterations = 0;
@@ -177,7 +178,6 @@ class EiquadprogSolver : public Solver {
       const auto& active = qp_.getActiveSet();
       for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(qp_.getActiveSetSize()); ++k)
         if (active[k] >= 0) guess_.push_back(active[k]);
-      guess_sides_ = sides_;
     }
     switch (status) {
       case eiquadprog::solvers::EIQUADPROG_FAST_OPTIMAL: out.status = "EIQUADPROG_FAST_OPTIMAL"; break;
@@ -269,8 +269,8 @@ class EiquadprogSolver : public Solver {
   Eigen::Index n_ = -1, n_eq_ = -1, n_in_ = -1;
   bool C_filled_ = false;
   std::vector<int> sides_, last_sides_;  // the one-sided rows: +(i+1) for C_i x ≥ l_i, −(i+1) for C_i x ≤ u_i
-  // the active set of the last solve, tried first (solve_on_guess): CI rows of the row set guess_sides_
-  std::vector<int> guess_, guess_sides_;
+  // the active set of the last solve, tried first (solve_on_guess): rows of CI, while its rows (sides_) stay
+  std::vector<int> guess_;
   bool guess_valid_ = false;
   std::vector<char> held_;
   Eigen::LLT<Eigen::MatrixXd> llt_, llt_S_;
