@@ -20,14 +20,16 @@ A spec is a JSON-able dict::
      "constraints": [{"kind": "TorqueLimits", "args": {...}}, ...]}
 
 ``args`` are the keyword arguments of the ``tasks`` class named by ``kind``, with two special values:
-``{"table": NAME}`` stands for a reference tabulated per tick (``TabulatedReference`` over the arrays
-``NAME/value``, ``NAME/velocity``, ``NAME/acceleration`` of the case's tables) and ``{"contact": NAME}`` for
+``{"table": NAME}`` stands for a reference tabulated per tick (over the arrays ``NAME/value``,
+``NAME/velocity``, ``NAME/acceleration`` of the case's tables: the tree's ``wbc.reference.SampledReference``,
+which the compiled tick samples in C++, or ``TabulatedReference`` here, the same rule, on a tree without it) and ``{"contact": NAME}`` for
 the contact object of that name (a ``ContactForceTask``'s contact).  A contact's ``surface`` is never passed:
 the cases use ``kp = 0`` on their contacts, so the gap term (the only use of the surface) is zero.
 """
 
 from __future__ import annotations
 
+import importlib
 import json
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -44,7 +46,8 @@ SECTIONS = ("tasks", "contacts", "constraints")
 
 
 class TabulatedReference:
-    """A reference known at the ticks of a recorded run: ``ref(t)`` is the row of the tick nearest to t.
+    """A reference known at the ticks of a recorded run: ``ref(t)`` is the row of the tick nearest to t
+    (``wbc.reference.SampledReference``'s rule, for the trees that do not have it: 884ef99).
 
     With a velocity and an acceleration table it returns (value, velocity, acceleration) (a motion or an
     orientation reference, as ``tasks`` expects); with the value table only it returns the value (a force
@@ -84,12 +87,19 @@ def tables_of(arrays: Mapping[str, np.ndarray], prefix: str = "table:") -> dict[
     return {k[len(prefix):]: np.asarray(v) for k, v in arrays.items() if k.startswith(prefix)}
 
 
-def reference(name: str, tables: Mapping[str, np.ndarray], t0: float, dt: float) -> TabulatedReference:
-    """The ``TabulatedReference`` over ``tables[name + '/value']`` (and its velocity and acceleration)."""
+def reference_class() -> type:
+    """The imported tree's ``wbc.reference.SampledReference``, else ``TabulatedReference`` (same calls)."""
+    return getattr(importlib.import_module("wbc.reference"), "SampledReference", TabulatedReference)
+
+
+def reference(name: str, tables: Mapping[str, np.ndarray], t0: float, dt: float) -> Any:
+    """The tabulated reference (``reference_class``) over ``tables[name + '/value']`` (and its velocity and
+    acceleration tables when the case has them)."""
     key = f"{name}/value"
     if key not in tables:
         raise KeyError(f"reference table {name!r} is missing (have: {sorted({k.split('/')[0] for k in tables})})")
-    return TabulatedReference(t0, dt, tables[key], tables.get(f"{name}/velocity"), tables.get(f"{name}/acceleration"))
+    parts = [tables[key]] + [tables[f"{name}/{p}"] for p in ("velocity", "acceleration") if f"{name}/{p}" in tables]
+    return reference_class()(t0, dt, *parts)
 
 
 def _resolve(value: Any, tables: Mapping[str, np.ndarray], t0: float, dt: float, contacts: Mapping[str, Any]

@@ -710,3 +710,80 @@ def test_a_controller_in_a_reference_cycle_is_freed(panda):
     del ctrl, tasks, contacts, constraints, reference
     gc.collect()
     assert alive() is None
+
+
+def test_sampled_references_are_sampled_in_cpp_by_pythons_rule(panda, rng):
+    """``SampledReference`` position, orientation and force references: the compiled tick samples them itself
+    (their ``__call__`` patched to raise does not change its ticks) with the Python rule — the nearest sample,
+    halves to even, clipped before t0 and after the span — and gives the Python path's τ, q̈, λ at every t; a
+    non-finite t gives the same status on both paths."""
+    from wbc.reference import SampledReference
+
+    p0, R0 = panda_pose(panda).translation.copy(), panda_pose(panda).rotation.copy()
+    n, dt, t0 = 4, 0.5, 0.25  # samples at 0.25, 0.75, 1.25, 1.75 s; t = 0.5 s is (t - t0) / dt = 0.5: sample 0
+    offsets = rng.normal(scale=0.02, size=(n, 3))
+    angles = rng.normal(scale=0.1, size=(n, 3))
+    position = SampledReference(t0, dt, p0 + offsets, rng.normal(size=(n, 3)), rng.normal(size=(n, 3)))
+    orientation = SampledReference(t0, dt, [R0 @ pin.exp3(w) for w in angles], rng.normal(size=(n, 3)),
+                                   np.zeros((n, 3)))
+    force = SampledReference(t0, dt, [[0.0, 0.0, f] for f in (5.0, 10.0, 15.0, 20.0)])
+
+    def make():
+        c = contacts_of(panda)["pyramid4"]()
+        return regularised([FrameTask(panda.tool_frame, position, orientation), PostureTask(panda.q0),
+                            ContactForceTask(c, force)], [c], [TorqueLimits(panda.torque_limits)])
+
+    py, nat = pair(panda, make)
+    q, v = random_state(panda, rng)
+    times = [-3.0, 0.0, 0.25, 0.5, 0.74, 1.0, 1.5, 1.75, 2.0, 9.0]  # (t - t0) / dt = 0.5, 1.5, 2.5 at 0.5, 1, 1.5 s
+    assert [position.index(t) for t in times] == [0, 0, 0, 0, 1, 2, 2, 3, 3, 3]
+    measured = {"c": np.array([0.0, 0.0, 9.0])}
+    expected = [py.compute(q, v, t, measured) for t in times]
+
+    def refuse(self, t):
+        raise AssertionError("called from the compiled tick")
+
+    call = SampledReference.__call__
+    SampledReference.__call__ = refuse
+    try:
+        got = [nat.compute(q, v, t, measured) for t in times]
+    finally:
+        SampledReference.__call__ = call
+    for t, a, b in zip(times, expected, got):
+        assert b.status == Status.OK, (t, b.message)
+        assert_same(a, b, f"t = {t}")
+    a, b = py.compute(q, v, float("nan"), measured), nat.compute(q, v, float("nan"), measured)
+    assert a.status == b.status and a.status != Status.OK, (a.message, b.message)
+
+
+def test_references_swapped_between_sampled_constant_and_callable(panda, rng):
+    """A reference replaced at run time by another kind and back (sampled A, sampled B, a constant C, A again,
+    C again, a subclass of SampledReference, a plain callable): the tick writes what each one gives, never a
+    value left from another (the Python path's τ at every tick)."""
+    from wbc.reference import ConstantReference, SampledReference
+
+    class Shifted(SampledReference):  # a subclass is called, not sampled
+        __slots__ = ()
+
+        def __call__(self, t):
+            p, vel, acc = super().__call__(t)
+            return p + 0.01, vel, acc
+
+    p0 = panda_pose(panda).translation.copy()
+    zeros = np.zeros((3, 3))
+    a = SampledReference(0.0, 0.001, p0 + rng.normal(scale=0.02, size=(3, 3)), zeros, zeros)
+    b = SampledReference(0.0, 0.001, p0 + rng.normal(scale=0.02, size=(3, 3)), zeros, zeros)
+    c = ConstantReference((p0 - 0.03, np.zeros(3), np.zeros(3)))
+    d = Shifted(0.0, 0.001, p0 + rng.normal(scale=0.02, size=(3, 3)), zeros, zeros)
+    plain = lambda t: (p0 + 0.02, np.zeros(3), np.zeros(3))  # noqa: E731
+
+    def make():
+        return regularised([FramePositionTask(panda.tool_frame, p0), PostureTask(panda.q0)])
+
+    py, nat = pair(panda, make)
+    q, v = random_state(panda, rng)
+    for k, ref in enumerate([a, b, c, a, c, d, plain, a, a]):
+        for ctrl in (py, nat):
+            ctrl.tasks[0].position = ref
+        t = 0.001 * (k % 3)
+        assert_same(py.compute(q, v, t), nat.compute(q, v, t), f"swap {k}")

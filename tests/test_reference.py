@@ -44,3 +44,34 @@ def test_smooth_steps_need_a_ramp_and_one_value_per_time():
         smooth_step_profile([0.0, 1.0], [0.0, 1.0], ramp=0.0)
     with pytest.raises(ValueError, match="one value per switching time"):
         smooth_step_profile([0.0, 1.0, 2.0], [0.0, 1.0])
+
+
+def test_sampled_reference_rule_and_checks():
+    """``SampledReference``: the nearest sample (halves to even, as Python's round), clipped to the span; one
+    table gives a row, several a tuple of rows; read-only copies; bad tables and a non-finite t refused, naming
+    what is wrong."""
+    from wbc.reference import SampledReference
+
+    values = np.arange(12.0).reshape(4, 3)
+    rates = -values
+    ref = SampledReference(1.0, 0.5, values, rates)
+    assert [ref.index(t) for t in (-1.0, 1.0, 1.24, 1.25, 1.26, 1.75, 2.25, 2.5, 99.0)] == [0, 0, 0, 0, 1, 2, 2, 3, 3]
+    p, dp = ref(1.6)
+    np.testing.assert_array_equal(p, values[1])
+    np.testing.assert_array_equal(dp, rates[1])
+    values[1] = 100.0  # the reference holds its own copy
+    assert ref(1.6)[0][0] == 3.0
+    with pytest.raises(ValueError, match="read-only"):
+        ref.tables[0][0, 0] = 1.0
+    with pytest.raises(AttributeError):
+        ref.dt = 1.0
+    force = SampledReference(0.0, 0.1, [[1.0], [2.0]])
+    np.testing.assert_array_equal(force(0.1), [2.0])
+    for args, match in [((0.0, 0.0, values), "dt > 0"), ((np.nan, 0.1, values), "t0 must be finite"),
+                        ((0.0, 0.1), "at least one table"), ((0.0, 0.1, np.zeros(3)), "table 0 must be"),
+                        ((0.0, 0.1, values, np.zeros((3, 3))), "table 1 has 3 rows"),
+                        ((0.0, 0.1, [[np.inf]]), "NaN or inf")]:
+        with pytest.raises(ValueError, match=match):
+            SampledReference(*args)
+    with pytest.raises(ValueError, match="t must be finite"):
+        ref(float("nan"))

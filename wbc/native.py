@@ -2,7 +2,8 @@
 
 The Python formulation (``wbc.formulation``, ``tasks/``) stays the readable reference and the path for
 pieces a user writes in Python.  For the built-in vocabulary the same QP, row for row, is built and solved
-in C++: per tick only what is Python's is evaluated in Python (the task references, callables of t; the
+in C++: per tick only what is Python's is evaluated in Python (the task references, callables of t — a
+``wbc.reference.SampledReference`` is sampled in C++ instead, a ``ConstantReference`` written once; the
 task weights, which may change at run time; the contacts' ``active`` flags; the measured forces), those
 numbers go into one preallocated buffer, and **one** call runs the pinocchio pass, the assembly, the solve
 and the read-out, writing x = [q̈; τ; λ] into another preallocated buffer (no copies: the C++ side holds
@@ -10,7 +11,8 @@ views of these numpy arrays between ticks).  That call also reads the numbers (`
 native/src/module.cpp), from lists of sources this module builds once per controller (``NativeQP``): it
 runs the Python statements its comments name (``float(task.weight)``, ``ref(t)``, ``view[:] = value``, ...)
 with their exceptions, copying a value itself only when it is a C-contiguous float64 array of the view's
-shape and leaving every other assignment to numpy; then it checks that q, v and t are finite (else it runs
+shape and leaving every other assignment to numpy (numpy's floating-point errors silenced from the first
+Python code it runs to the end of the inputs); then it checks that q, v and t are finite (else it runs
 nothing: ``NONFINITE_STATE``) and keeps q as the last finite configuration (``q_last``).  It also writes M,
 h and J_f into the Python formulation's own arrays, so that ``formulation.dynamics_residual`` holds on
 either path, and the tick's timings into ``info``.
@@ -63,8 +65,9 @@ from typing import Callable, Mapping
 import numpy as np
 import pinocchio as pin
 
+from wbc.controller import restore_float_errors, silence_float_errors
 from wbc.formulation import QPFormulation
-from wbc.reference import ConstantReference
+from wbc.reference import ConstantReference, SampledReference
 from wbc.solvers import ProxsuiteSolver, QPSolver, SolveOutput
 
 try:
@@ -115,7 +118,7 @@ class NotNative(Exception):
 @dataclass(frozen=True)
 class ReferenceInput:
     """Each tick: ``ref = piece.<attr>``; unless it is the ``ConstantReference`` last written, ``value = ref(t)``
-    goes into ``views`` (one view: ``views[0][:] = value``; more: ``p, v, a = value`` and each part into its
+    (sampled in C++ when ref is a ``SampledReference``) goes into ``views`` (one view: ``views[0][:] = value``; more: ``p, v, a = value`` and each part into its
     view, ``_assign_parts``)."""
 
     attr: str
@@ -445,7 +448,8 @@ class NativeQP:
         #: the last tick's update, assembly, solve (s), solver iterations, and the seconds spent writing its inputs
         self.info = np.zeros(5)
         self._tick.bind_buffers(self.inputs, self.states, self.x, f.state.M, f.state.h, f.Jf, self.q_last, self.info)
-        self._tick.bind_inputs(scalars, arrays, references, measured, ConstantReference, _assign_parts)
+        self._tick.bind_inputs(scalars, arrays, references, measured, ConstantReference, SampledReference,
+                               _assign_parts, silence_float_errors, restore_float_errors)
         self._run = self._tick.run
         self._run_fast = self._tick.run_fast  # QPController.compute's fast lane
         self.solver_name = self._tick.solver_name

@@ -38,8 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbc import native
-from wbc.controller import (ControlResult, Controller, Status, ignore_float_errors, restore_float_errors,
-                            silence_float_errors)
+from wbc.controller import ControlResult, Controller, Status, ignore_float_errors
 from wbc.formulation import QPFormulation
 from wbc.protocol import Constraint, Contact, Task, TickContext
 from wbc.relaxation import relaxation_candidates, relaxed_problem
@@ -49,6 +48,9 @@ from wbc.state import has_free_flyer
 _FLOAT64 = np.dtype(np.float64)
 _CHECKED_STATUSES = (Status.OK, Status.NONFINITE_MEASUREMENT)  # a good tick's, before the conditioning check
 _NO_MEASUREMENTS: dict = {}  # what compute's fast lane hands the tick (never written to)
+_NATIVE_OK = native.OK  # a good tick's status code (read once per tick in compute's fast lane)
+_STATUS_OK = Status.OK
+_clock = time.perf_counter  # seconds (one attribute lookup less per reading in the fast lane)
 
 
 @dataclass(frozen=True)
@@ -201,11 +203,11 @@ class QPController(Controller):
             return self._compute_native(q, v, t, measured)
         f = self.formulation
         clean, status, message = self.clean_measurements(measured)
-        t0 = time.perf_counter()
+        t0 = _clock()
         f.update_state(q, v)
-        t1 = time.perf_counter()
+        t1 = _clock()
         f.assemble(TickContext(t=t, measured=clean, dt=self.dt))
-        t2 = time.perf_counter()
+        t2 = _clock()
         if not f.weights_ok:
             return self._invalid_weights(q, v)
         check = float(f.b_task.sum()) + float(f.b.sum())
@@ -234,34 +236,31 @@ class QPController(Controller):
     def compute(self, q, v, t: float = 0.0, measured_forces: Mapping[str, np.ndarray] | None = None) -> ControlResult:
         """``Controller.compute``; on the compiled path with the usual inputs, its fast lane: one call into C++
         checks the measured forces (a dict of finite float64 3-vectors), writes the inputs (numpy's floating-point
-        errors silenced while the references run), checks q, v and t and runs the tick, and an OK tick's result
-        is read out without the Python checks (made in C++).  Anything else — an input the call refuses, a tick
-        that is not OK — is handed on to the usual way from where the tick stopped, so that each reference is
-        read at most once per tick."""
+        errors silenced while any Python code of theirs runs: a reference's call, a conversion), checks q, v and
+        t and runs the tick, and an OK tick's result is read out without the Python checks (made in C++).
+        Anything else — an input the call refuses, a tick that is not OK — is handed on to the usual way from
+        where the tick stopped, so that each reference is read at most once per tick."""
         if not self._fast_lane:
             return Controller.compute(self, q, v, t, measured_forces)
-        start = time.perf_counter()
-        token = silence_float_errors()  # the references are Python code: numpy prints nothing during the tick
+        start = _clock()
         try:  # refuses q, v that are not contiguous float64 (TypeError)
             code = self._run(q, v, t, _NO_MEASUREMENTS if measured_forces is None else measured_forces)
         except Exception as exc:  # nothing was solved
-            restore_float_errors(token)
             if not (self._usual_state(q, v) and isinstance(t, (float, int))):
                 return Controller.compute(self, q, v, t, measured_forces)  # the usual checks say what is wrong
             result = self._guarded(q, v, self._raised_while_writing_inputs, q, v, t, exc)
         else:
-            restore_float_errors(token)
+            if code == _NATIVE_OK:
+                return self._native_ok(q, v, start)
             if code == native.UNUSUAL_MEASUREMENT:  # nothing written or run: the usual checks say what it is
                 return Controller.compute(self, q, v, t, measured_forces)
-            if code == native.OK:
-                result = self._native_ok(q, v, start)
-            elif code == native.NONFINITE_STATE:  # the tick ran nothing past its inputs: the usual checks say which
+            if code == native.NONFINITE_STATE:  # the tick ran nothing past its inputs: the usual checks say which
                 result = self._guarded(q, v, Controller._checked, self, q, v, t, None)
             else:
                 self._last_finite_q = self._native.q_last
-                self._native.call_time = time.perf_counter() - start
+                self._native.call_time = _clock() - start
                 result = self._guarded(q, v, self._native_outcome, code, q, v, Status.OK, "")
-        result.timings["total"] = time.perf_counter() - start
+        result.timings["total"] = _clock() - start
         return result
 
     def _usual_state(self, q, v) -> bool:
@@ -270,18 +269,29 @@ class QPController(Controller):
                 and (q.shape, v.shape) == self._state_shapes and q.flags.c_contiguous and v.flags.c_contiguous)
 
     def _native_ok(self, q: np.ndarray, v: np.ndarray, start: float) -> ControlResult:
-        """The result of an OK tick of the fast lane (the call started at ``start``, ``time.perf_counter``)."""
+        """The result of an OK tick of the fast lane (the call started at ``start``, ``time.perf_counter``), with
+        its ``total`` time: ``_result``'s record, built here directly when no conditioning check is due."""
         n = self._native
         self._last_finite_q = n.q_last
-        update, assembly, solve, iterations, inputs = n.info.tolist()
-        timings = {"update": update, "assembly": assembly, "solve": solve, "inputs": inputs,
-                   "native_call": time.perf_counter() - start - inputs}
         x = n.x.copy()
         self.last_x = x
-        try:
-            return self._result(x, Status.OK, "", int(iterations), timings)
-        except Exception as exc:  # the conditioning check in Python (near a singularity) failed
-            return self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+        update, assembly, solve, iterations, inputs = n.info.tolist()
+        call = _clock() - start
+        timings = {"update": update, "assembly": assembly, "solve": solve, "inputs": inputs,
+                   "native_call": call - inputs, "total": 0.0}
+        countdown = self._singularity_countdown - 1
+        if countdown > 0 and not self._near_singularity:  # no conditioning check due (_result's condition)
+            self._singularity_countdown = countdown
+            qdd, tau, forces = self._read_out
+            result = ControlResult(x[tau], x[qdd], {name: x[sl] for name, sl in forces} if forces else {}, _STATUS_OK,
+                                   "", int(iterations), timings, self.path)
+        else:
+            try:
+                result = self._result(x, _STATUS_OK, "", int(iterations), timings)
+            except Exception as exc:  # the conditioning check in Python (near a singularity) failed
+                result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+        timings["total"] = _clock() - start
+        return result
 
     def _raised_while_writing_inputs(self, q: np.ndarray, v: np.ndarray, t, exc: Exception) -> ControlResult:
         """A reference raised in the fast lane's call: what ``_checked`` makes of it (the state's own status when
@@ -359,12 +369,14 @@ class QPController(Controller):
         return self.safe_result(q, v, Status.NONFINITE_SOLUTION, f"{self.solver.name} returned NaN/inf")
 
     def _result(self, x: np.ndarray, status: Status, message: str, iterations: int, timings: dict) -> ControlResult:
-        if status in _CHECKED_STATUSES:
-            status, message = self.singularity_check(x, status, message)
+        if status in _CHECKED_STATUSES:  # the conditioning check when it is due (singularity_check)
+            self._singularity_countdown -= 1
+            if self._near_singularity or self._singularity_countdown <= 0:
+                status, message = self.singularity_check(x, status, message)
         qdd, tau, forces = self._read_out  # views of x, a fresh array each tick
         # positional: tau, qdd, forces, status, message, iterations, timings, path (a keyword call costs more)
-        return ControlResult(x[tau], x[qdd], {name: x[sl] for name, sl in forces}, status, message, iterations, timings,
-                             self.path)
+        return ControlResult(x[tau], x[qdd], {name: x[sl] for name, sl in forces} if forces else {}, status, message,
+                             iterations, timings, self.path)
 
     def _relaxed(self, q: np.ndarray, v: np.ndarray, failed, timings: dict) -> ControlResult:
         """Steps 3 and 4 of the fallback chain (module docstring)."""
@@ -438,14 +450,11 @@ class QPController(Controller):
         return np.array(contact_rows, dtype=int), np.array(task_rows, dtype=int), owners
 
     def singularity_check(self, x: np.ndarray, status: Status, message: str) -> tuple[Status, str]:
-        """The status and message of a good tick with solution x, after the conditioning check when it is due:
+        """The status and message of a good tick with solution x after the conditioning check:
         ``NEAR_SINGULARITY`` (an OK tick) or the message extended (a NONFINITE_MEASUREMENT one) when
-        ρ < ``singularity_tolerance``.  Due every ``singularity_check_period`` ticks, and every tick while the
-        last check found ρ below the tolerance: far from any singularity a tick pays one check (one small SVD) per
-        period, and nothing in between."""
-        self._singularity_countdown -= 1
-        if not self._near_singularity and self._singularity_countdown > 0:
-            return status, message
+        ρ < ``singularity_tolerance``.  A good tick runs it when it is due (``_result``): every
+        ``singularity_check_period`` ticks, and every tick while the last check found ρ below the tolerance; far
+        from any singularity a tick pays one check (one small SVD) per period, and nothing in between."""
         self._singularity_countdown = self.singularity_check_period
         if self._native_conditioning:  # ρ in C++ (the same rows, the same ratio); the Python one to name the rows
             ratio = self._native.conditioning(self.primary_weight_ratio, self.STRUCTURAL_RANK)

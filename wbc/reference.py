@@ -29,6 +29,73 @@ class ConstantReference:
         return self.value
 
 
+class SampledReference:
+    """A reference known at evenly spaced instants t0 + k dt (a trajectory planned at the control rate, or a
+    recorded run): ``ref(t)`` is the sample nearest to t, the first before t0 and the last after the span.
+
+    Args:
+        t0: time of the first sample (s).
+        dt: spacing of the samples (s, > 0).
+        tables: one array per returned part, each (n, *shape) with the same n: one table makes a force-like
+            reference (``ref(t)`` is a row), three a motion reference (``ref(t)`` is (position, velocity,
+            acceleration) rows, WORLD frame, as ``as_motion_reference`` expects; an orientation's position row
+            is a 3 x 3 rotation matrix).
+
+    The tables are read-only float64 copies and t0, dt, the tables cannot be reassigned: the compiled tick
+    (``wbc.native``) samples the reference in C++ instead of calling it, with the same rule (the nearest
+    sample, halves rounded to even as Python's ``round``).  A non-finite t raises ValueError naming t.
+    """
+
+    __slots__ = ("_t0", "_dt", "_tables", "_rows", "_last")
+
+    def __init__(self, t0: float, dt: float, *tables):
+        if not (np.isfinite(t0) and np.isfinite(dt) and dt > 0):
+            raise ValueError(f"SampledReference: t0 must be finite and dt > 0 (s), got t0={t0}, dt={dt}")
+        if not tables:
+            raise ValueError("SampledReference: give at least one table")
+        copies = []
+        for i, table in enumerate(tables):
+            arr = np.array(table, dtype=np.float64, order="C")
+            if arr.ndim < 2 or arr.shape[0] == 0:
+                raise ValueError(f"SampledReference: table {i} must be (n, ...) with n >= 1 rows, got shape {arr.shape}")
+            if copies and arr.shape[0] != copies[0].shape[0]:
+                raise ValueError(f"SampledReference: table {i} has {arr.shape[0]} rows, table 0 has {copies[0].shape[0]}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"SampledReference: table {i} holds NaN or inf")
+            arr.flags.writeable = False
+            copies.append(arr)
+        self._t0, self._dt = float(t0), float(dt)
+        self._tables = tuple(copies)
+        # what each call returns, made once: a call costs one lookup
+        self._rows = list(copies[0]) if len(copies) == 1 else list(zip(*copies))
+        self._last = copies[0].shape[0] - 1
+
+    @property
+    def t0(self) -> float:
+        """Time of the first sample (s)."""
+        return self._t0
+
+    @property
+    def dt(self) -> float:
+        """Spacing of the samples (s)."""
+        return self._dt
+
+    @property
+    def tables(self) -> tuple[np.ndarray, ...]:
+        """The read-only tables, one per returned part."""
+        return self._tables
+
+    def index(self, t: float) -> int:
+        """The sample nearest to t (s), clipped to the tables."""
+        if not math.isfinite(t):
+            raise ValueError(f"SampledReference: t must be finite (s), got {t}")
+        k = (t - self._t0) / self._dt
+        return 0 if k <= 0.0 else (self._last if k >= self._last else round(k))
+
+    def __call__(self, t: float):
+        return self._rows[self.index(t)]
+
+
 def constant_motion(target) -> MotionReference:
     """A motion reference that stays at ``target`` with zero velocity and acceleration."""
     p = np.array(target, dtype=float)

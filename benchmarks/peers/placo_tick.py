@@ -31,7 +31,8 @@ Anything else stops the run with exit status 3, saying why.
 
 OUT.npz: ``tau`` (N x na), ``qdd`` (N x nv), ``forces`` (N x nλ, each contact's components in wbc's basis),
 ``ok`` (N), the timings ``total``, ``kin`` (state in, kinematics), ``build`` (references, extra force),
-``solve`` (PlaCo's ``solve``: task rows, M, h, the QP, qpmad) (N, s) and ``meta`` (JSON).
+``solve`` (PlaCo's ``solve``: task rows, M, h, the QP, qpmad), ``decode`` (τ and q̈ read out of PlaCo's result
+as numpy arrays, as wbc's and TSID's timed ticks end) (N, s) and ``meta`` (JSON).
 """
 
 from __future__ import annotations
@@ -78,7 +79,8 @@ class PlacoPeer:
         s.dt = case.dt
         s.torque_cost = 0.0
         self.hidden = float(case.spec.get("hidden_regularization", 0.0))
-        self.frame_tasks: list = []  # (args, position task or None, orientation task or None)
+        self.frame_tasks: list = []  # (position task or None, its rows, orientation task or None, its rows)
+        self.force_rows: list | None = None  # each contact's f* per tick (target_force)
         self.keep: list = []  # PlaCo objects kept alive beside the solver
         self.contacts: list = []  # (args, contact, B, force reference or None)
         force_tasks, force_reg = {}, 0.0
@@ -148,7 +150,16 @@ class PlacoPeer:
         for task in (pos, ori):
             if task is not None:
                 task.kp, task.kd = kp, kd
-        self.frame_tasks.append((a, pos, ori))
+        # each tick's targets, made once (the tick only looks them up, as wbc's tabulated references do)
+        pos_rows = self.rows(a["position"]) if pos is not None else (None, None, None)
+        ori_rows = self.rows(a["orientation"]) if ori is not None else (None, None, None)
+        self.frame_tasks.append((pos, pos_rows, ori, ori_rows))
+
+    def rows(self, ref: dict) -> tuple[list, list, list]:
+        """A tabulated reference's value, velocity and acceleration rows of the case's ticks."""
+        n = self.case.n
+        return tuple(list(np.ascontiguousarray(self.case.table(ref, part)[:n], dtype=float))
+                     for part in ("value", "velocity", "acceleration"))
 
     def _posture(self, a: dict) -> None:
         if a.get("joints") is not None or is_table(a["reference"]):
@@ -182,18 +193,21 @@ class PlacoPeer:
 
     # ---------------------------------------------------------------- one tick
     def target_force(self, k: int) -> list[np.ndarray]:
-        """f* (WORLD) of each contact at tick k (zeros without a force task)."""
-        out = []
-        for a, c, B, _, reference in self.contacts:
-            if reference is None:
-                out.append(np.zeros(3))
-            else:
-                force_task, share = reference
-                out.append(B @ (self.case.table(force_task["reference"])[k] * share))
-        return out
+        """f* (WORLD) of each contact at tick k (zeros without a force task), looked up in rows made once."""
+        if self.force_rows is None:
+            self.force_rows = []
+            for a, c, B, _, reference in self.contacts:
+                if reference is None:
+                    self.force_rows.append([np.zeros(3)] * self.case.n)
+                else:
+                    force_task, share = reference
+                    table = self.case.table(force_task["reference"])[:self.case.n]
+                    self.force_rows.append([B @ (f * share) for f in table])
+        return [rows[k] for rows in self.force_rows]
 
     def tick(self, k: int) -> tuple:
-        """One tick at state k: (PlaCo's result, the force targets, (total, kin, build, solve) s)."""
+        """One tick at state k: (PlaCo's result, τ, q̈ (with the base's six rows), the force targets,
+        (total, kin, build, solve, decode) s)."""
         case, r, s = self.case, self.robot, self.solver
         t0 = clock()
         self.q_full[7:] = case.q[k]
@@ -202,17 +216,11 @@ class PlacoPeer:
         r.state.qd = self.v_full
         r.update_kinematics()
         t1 = clock()
-        for a, pos, ori in self.frame_tasks:
+        for pos, (p, dp, ddp), ori, (R, w, dw) in self.frame_tasks:
             if pos is not None:
-                p = a["position"]
-                pos.target_world = case.table(p)[k]
-                pos.dtarget_world = case.table(p, "velocity")[k]
-                pos.ddtarget_world = case.table(p, "acceleration")[k]
+                pos.target_world, pos.dtarget_world, pos.ddtarget_world = p[k], dp[k], ddp[k]
             if ori is not None:
-                o = a["orientation"]
-                ori.R_world_frame = case.table(o)[k]
-                ori.omega_world = case.table(o, "velocity")[k]
-                ori.domega_world = case.table(o, "acceleration")[k]
+                ori.R_world_frame, ori.omega_world, ori.domega_world = R[k], w[k], dw[k]
         targets = self.target_force(k)
         if self.contacts:
             extra = np.zeros(6 + self.nj)
@@ -223,7 +231,9 @@ class PlacoPeer:
         t2 = clock()
         res = s.solve(False)
         t3 = clock()
-        return res, targets, (t3 - t0, t1 - t0, t2 - t1, t3 - t2)
+        tau, qdd = np.array(res.tau), np.array(res.qdd)
+        t4 = clock()
+        return res, tau, qdd, targets, (t4 - t0, t1 - t0, t2 - t1, t3 - t2, t4 - t3)
 
     def wbc_forces(self, targets: list[np.ndarray]) -> np.ndarray:
         """The contact forces in wbc's layout (each contact's basis components)."""
@@ -246,14 +256,13 @@ def main(argv: list[str] | None = None) -> int:
     nf = 3 * len(peer.contacts)
     out = {"tau": np.zeros((n, peer.nj)), "qdd": np.zeros((n, peer.nj)), "forces": np.zeros((n, nf)),
            "ok": np.zeros(n, dtype=bool), "base_qdd": np.zeros(n)}
-    timings = {p: np.zeros(n) for p in ("total", "kin", "build", "solve")}
+    timings = {p: np.zeros(n) for p in ("total", "kin", "build", "solve", "decode")}
     for k in range(n):
-        res, targets, tt = peer.tick(k)
+        res, tau, qdd, targets, tt = peer.tick(k)
         for part, value in zip(timings, tt):
             timings[part][k] = value
-        qdd = np.array(res.qdd)
         out["ok"][k] = bool(res.success)
-        out["tau"][k], out["qdd"][k] = np.array(res.tau)[6:], qdd[6:]
+        out["tau"][k], out["qdd"][k] = tau[6:], qdd[6:]
         out["base_qdd"][k] = float(np.abs(qdd[:6]).max())
         if nf:
             out["forces"][k] = peer.wbc_forces(targets)

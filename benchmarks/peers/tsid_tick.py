@@ -139,6 +139,7 @@ class TsidPeer:
         self.tr.notes.append("TSID adds 1e-8 I to its Hessian over [q̈; f] (DEFAULT_HESSIAN_REGULARIZATION, fixed)")
         self.solver = tsid.SolverHQuadProgFast("eiquadprog")
         self.solver.resize(self.form.nVar, self.form.nEq, self.form.nIn)
+        self.tabulate_references()
 
     # ---------------------------------------------------------------- building
     def _frame_task(self, a: dict) -> None:
@@ -241,38 +242,47 @@ class TsidPeer:
                              "(wbc: WORLD axes); its bound is on the summed normal force")
 
     # ---------------------------------------------------------------- one tick
-    def set_references(self, k: int) -> None:
-        """The references of tick k into the tasks and contacts."""
+    def tabulate_references(self) -> None:
+        """Each tick's reference arrays in TSID's layout, made once (``set_references`` then only looks them up,
+        as wbc's tabulated references do): an SE3 sample's 12-vector (p, R column-major) and 6-vector rates, a
+        CoM's or a posture's rows, a contact's WORLD force target."""
         case = self.case
+        self.rows = []
         for kind, task, sample, a in self.motion:
             if kind == "se3":
-                pos12, vel6, acc6 = np.zeros(12), np.zeros(6), np.zeros(6)
-                pos12[3:] = np.eye(3).reshape(9, order="F")
+                pos12, vel6, acc6 = np.zeros((case.n, 12)), np.zeros((case.n, 6)), np.zeros((case.n, 6))
+                pos12[:, 3:] = np.eye(3).reshape(9, order="F")
                 if "position" in a:
                     p = a["position"]
-                    pos12[:3], vel6[:3], acc6[:3] = (case.table(p, x)[k] for x in ("value", "velocity", "acceleration"))
+                    pos12[:, :3], vel6[:, :3], acc6[:, :3] = (case.table(p, x)[:case.n] for x in
+                                                              ("value", "velocity", "acceleration"))
                 if "orientation" in a:
                     o = a["orientation"]
-                    pos12[3:] = case.table(o)[k].reshape(9, order="F")
-                    vel6[3:], acc6[3:] = case.table(o, "velocity")[k], case.table(o, "acceleration")[k]
-                sample.value(pos12)
-                sample.derivative(vel6)
-                sample.second_derivative(acc6)
+                    pos12[:, 3:] = [R.reshape(9, order="F") for R in case.table(o)[:case.n]]
+                    vel6[:, 3:], acc6[:, 3:] = case.table(o, "velocity")[:case.n], case.table(o, "acceleration")[:case.n]
+                parts = (pos12, vel6, acc6)
             elif kind == "com":
-                r = a["reference"]
-                sample.value(case.table(r)[k])
-                sample.derivative(case.table(r, "velocity")[k])
-                sample.second_derivative(case.table(r, "acceleration")[k])
+                parts = tuple(case.table(a["reference"], x)[:case.n] for x in ("value", "velocity", "acceleration"))
             else:  # a tabulated posture
                 r = a["reference"]
-                sample.value(case.table(r)[k][a["skip_q"]:])
-                sample.derivative(case.table(r, "velocity")[k][a["skip_v"]:])
-                sample.second_derivative(case.table(r, "acceleration")[k][a["skip_v"]:])
-            task.setReference(sample)
+                parts = (case.table(r)[:case.n, a["skip_q"]:], case.table(r, "velocity")[:case.n, a["skip_v"]:],
+                         case.table(r, "acceleration")[:case.n, a["skip_v"]:])
+            self.rows.append((task, sample, *[list(np.ascontiguousarray(x, dtype=float)) for x in parts]))
+        self.force_rows = []
         for a, kind, c, reference in self.contacts:
             if reference is not None:
                 force_task, B, share = reference
-                c.setForceReference(B @ (case.table(force_task["reference"])[k] * share))
+                self.force_rows.append((c, [B @ (f * share) for f in case.table(force_task["reference"])[:case.n]]))
+
+    def set_references(self, k: int) -> None:
+        """The references of tick k into the tasks and contacts (``tabulate_references``' rows)."""
+        for task, sample, value, rate, rate2 in self.rows:
+            sample.value(value[k])
+            sample.derivative(rate[k])
+            sample.second_derivative(rate2[k])
+            task.setReference(sample)
+        for c, force in self.force_rows:
+            c.setForceReference(force[k])
 
     def tick(self, k: int) -> tuple:
         """One tick at state k: (solution, τ, q̈, forces, (total, ref, data, solve, decode) s)."""

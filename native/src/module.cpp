@@ -20,7 +20,50 @@ using namespace nb::literals;
 namespace {
 
 using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
-using ConstVector = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+/// The buffer ``obj`` exports when it is C-contiguous float64 (``ok``; else none, and no Python error set),
+/// released at the end of the scope: the per-tick reads of arrays (q, v, references, measured forces) go through
+/// this instead of nanobind's ndarray caster, which costs more per call.
+class Float64Buffer {
+ public:
+  explicit Float64Buffer(PyObject* obj) {
+    if (!PyObject_CheckBuffer(obj)) return;
+    if (PyObject_GetBuffer(obj, &b_, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
+      PyErr_Clear();
+      return;
+    }
+    held_ = true;
+    ok = b_.itemsize == 8 && b_.format && std::strcmp(b_.format, "d") == 0;
+  }
+  ~Float64Buffer() {
+    if (held_) PyBuffer_Release(&b_);
+  }
+  Float64Buffer(const Float64Buffer&) = delete;
+  Float64Buffer& operator=(const Float64Buffer&) = delete;
+
+  /// ok and of exactly this shape
+  bool has_shape(const std::vector<Py_ssize_t>& shape) const {
+    if (!ok || b_.ndim != static_cast<int>(shape.size())) return false;
+    for (int i = 0; i < b_.ndim; ++i)
+      if (b_.shape[i] != shape[static_cast<size_t>(i)]) return false;
+    return true;
+  }
+  bool is_vector(Py_ssize_t n) const { return ok && b_.ndim == 1 && b_.shape[0] == n; }
+  const double* data() const { return static_cast<const double*>(b_.buf); }
+
+  bool ok = false;
+
+ private:
+  Py_buffer b_{};
+  bool held_ = false;
+};
+
+/// q or v of a tick: a C-contiguous float64 vector of n entries (TypeError otherwise, ValueError on its size).
+const double* state_vector(const Float64Buffer& b, Py_ssize_t n, const char* name) {
+  if (b.is_vector(n)) return b.data();
+  if (!b.ok) throw nb::type_error((std::string(name) + " must be a C-contiguous float64 array").c_str());
+  throw std::invalid_argument(std::string(name) + " must be a vector of " + std::to_string(n) + " entries");
+}
 
 /// A piece's parameters from the dict wbc/native.py writes: str values, or float64 arrays (C order).
 wbc::Params to_params(const nb::dict& d) {
@@ -102,6 +145,55 @@ struct Target {
   }
 };
 
+/// A wbc.reference.SampledReference read in C++: ``ref(t)`` is row k of each table, k = round((t - t0) / dt)
+/// (halves to even, as Python's round and std::nearbyint in the default rounding mode) clipped to [0, last].
+struct Sampled {
+  nb::object ref;     // the reference these numbers are of (None: none)
+  nb::object tables;  // its tuple of read-only tables, kept alive with the pointers below
+  double t0 = 0.0, dt = 1.0;
+  double last = 0.0;  // the last row's index
+  std::vector<const double*> data;
+  std::vector<size_t> row;  // entries per row of each table
+
+  /// Take ``ref`` (an exact SampledReference) when each of its tables is a C-contiguous float64 array whose rows
+  /// have the shape of the matching view (as many tables as views); false (and nothing kept) otherwise.
+  bool bind(nb::handle candidate, const std::vector<Target>& views) {
+    nb::object tuple = candidate.attr("tables");
+    if (!PyTuple_CheckExact(tuple.ptr()) || static_cast<size_t>(PyTuple_GET_SIZE(tuple.ptr())) != views.size())
+      return false;
+    Sampled s;
+    for (size_t i = 0; i < views.size(); ++i) {
+      nb::handle table(PyTuple_GET_ITEM(tuple.ptr(), static_cast<Py_ssize_t>(i)));
+      nb::ndarray<const double, nb::c_contig, nb::device::cpu> arr;
+      if (!nb::try_cast(table, arr, false)) return false;
+      const auto& shape = views[i].shape;
+      if (arr.ndim() != shape.size() + 1) return false;
+      for (size_t d = 0; d < shape.size(); ++d)
+        if (static_cast<Py_ssize_t>(arr.shape(d + 1)) != shape[d]) return false;
+      if (i > 0 && static_cast<double>(arr.shape(0)) != s.last + 1.0) return false;
+      s.last = static_cast<double>(arr.shape(0)) - 1.0;
+      if (s.last < 0.0) return false;
+      s.data.push_back(arr.data());
+      s.row.push_back(views[i].size);
+    }
+    s.t0 = nb::cast<double>(candidate.attr("t0"));
+    s.dt = nb::cast<double>(candidate.attr("dt"));
+    s.tables = tuple;
+    s.ref = nb::borrow(candidate);
+    *this = std::move(s);
+    return true;
+  }
+
+  /// Row k at time t into the views (SampledReference.index's rule); nothing at a non-finite t, which the tick
+  /// refuses before it reads any input (NONFINITE_STATE), as the Python path refuses it before any reference.
+  void write(double t, const std::vector<Target>& views) const {
+    if (!std::isfinite(t)) return;
+    const double k = (t - t0) / dt;
+    const size_t i = static_cast<size_t>(k <= 0.0 ? 0.0 : (k >= last ? last : std::nearbyint(k)));
+    for (size_t j = 0; j < views.size(); ++j) std::memcpy(views[j].data, data[j] + i * row[j], row[j] * sizeof(double));
+  }
+};
+
 /// The numbers Python's pieces give each tick, read in C++ from the pieces themselves (wbc/native.py builds
 /// the lists, ``NativeQP``), with the semantics of the Python statements in the comments: any exception they
 /// raise propagates unchanged, and every assignment that is not a plain copy (another dtype or shape, a
@@ -125,6 +217,7 @@ struct InputWriter {
     std::vector<Target> views;
     nb::object views_tuple;
     nb::object written;
+    Sampled sampled;  // the SampledReference ref was last, read in C++
   };
   struct Measured {  // m = measured.get(name): flag = 0.0 if m is None, else force[:] = m and flag = 1.0
     nb::object name;
@@ -138,6 +231,8 @@ struct InputWriter {
   std::vector<Reference> references;
   std::vector<Measured> measured;
   nb::object constant_type;  // wbc.reference.ConstantReference: written once while it is the same object
+  nb::object sampled_type;   // wbc.reference.SampledReference: sampled here instead of called
+  nb::object silence, restore;  // wbc.controller.silence_float_errors, restore_float_errors (Silenced)
   nb::object assign_parts;   // Python's unpacking of a value that is not a tuple of the views' count
   nb::object all;            // slice(None)
 
@@ -165,28 +260,55 @@ struct InputWriter {
     return obj;
   }
 
+  /// numpy's floating-point errors silenced from ``enter`` (called before any Python code of the tick's
+  /// inputs: a reference's call, a conversion, an assignment left to numpy) to the end of ``write``: a tick
+  /// whose inputs are all plain numbers, C-contiguous float64 arrays, constant and sampled references runs no
+  /// Python code and pays nothing.  ``silence`` and ``restore`` are wbc.controller's silence_float_errors and
+  /// restore_float_errors.
+  struct Silenced {
+    const nb::object &silence, &restore;
+    nb::object token;
+
+    void enter() {
+      if (token.is_valid()) return;
+      token = nb::steal(PyObject_CallNoArgs(silence.ptr()));
+      if (!token.is_valid()) throw nb::python_error();
+    }
+    ~Silenced() {
+      if (!token.is_valid()) return;
+      PyObject* out = PyObject_CallOneArg(restore.ptr(), token.ptr());
+      if (out)
+        Py_DECREF(out);
+      else
+        PyErr_Clear();  // a destructor does not throw (and the state it restores is numpy's own)
+    }
+  };
+
   /// target[:] = value: a copy when value exports a C-contiguous float64 buffer of the target's shape, else numpy.
-  void assign(const Target& target, PyObject* value) const {
-    if (PyObject_CheckBuffer(value)) {
-      Py_buffer b;
-      if (PyObject_GetBuffer(value, &b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
-        bool same = b.itemsize == 8 && b.format && std::strcmp(b.format, "d") == 0 &&
-                    b.ndim == static_cast<int>(target.shape.size());
-        for (int i = 0; same && i < b.ndim; ++i) same = b.shape[i] == target.shape[static_cast<size_t>(i)];
-        if (same) std::memmove(target.data, b.buf, target.size * sizeof(double));
-        PyBuffer_Release(&b);
-        if (same) return;
-      } else {
-        PyErr_Clear();
+  void assign(const Target& target, PyObject* value, Silenced& quiet) const {
+    {
+      const Float64Buffer b(value);
+      if (b.has_shape(target.shape)) {
+        std::memmove(target.data, b.data(), target.size * sizeof(double));
+        return;
       }
     }
+    quiet.enter();
     if (PyObject_SetItem(target.view.ptr(), all.ptr(), value) != 0) throw nb::python_error();
   }
 
   void write(double t, nb::handle measured_forces) {
+    Silenced quiet{silence, restore, nb::object()};
     buffer[0] = t;
     for (const auto& s : scalars) {
       PyObject* value = get(s.piece.ptr(), s.path);
+      const bool plain = s.truth ? PyBool_Check(value) : PyFloat_CheckExact(value);  // no Python code to run
+      if (plain) {
+        *s.slot = s.truth ? (value == Py_True ? 1.0 : 0.0) : PyFloat_AS_DOUBLE(value);
+        Py_DECREF(value);
+        continue;
+      }
+      quiet.enter();
       if (s.truth) {
         const int truth = PyObject_IsTrue(value);
         Py_DECREF(value);
@@ -203,7 +325,7 @@ struct InputWriter {
     for (auto& a : arrays) {
       nb::object value = nb::steal(get(a.piece.ptr(), a.path));
       if (value.ptr() != a.last.ptr()) {  // a new array (a mutation in place of the same array is not seen)
-        assign(a.target, value.ptr());
+        assign(a.target, value.ptr(), quiet);
         a.last = value;
       }
     }
@@ -212,14 +334,21 @@ struct InputWriter {
       nb::object ref = nb::steal(PyObject_GetAttr(r.piece.ptr(), r.attr.ptr()));
       if (!ref.is_valid()) throw nb::python_error();
       if (ref.ptr() == r.written.ptr()) continue;
+      if (ref.ptr() == r.sampled.ref.ptr() ||
+          (Py_TYPE(ref.ptr()) == reinterpret_cast<PyTypeObject*>(sampled_type.ptr()) && r.sampled.bind(ref, r.views))) {
+        r.sampled.write(t, r.views);
+        r.written = nb::none();
+        continue;
+      }
       if (!time.is_valid()) time = nb::float_(t);
+      quiet.enter();
       nb::object value = nb::steal(PyObject_CallOneArg(ref.ptr(), time.ptr()));
       if (!value.is_valid()) throw nb::python_error();
       if (r.views.size() == 1) {
-        assign(r.views[0], value.ptr());
+        assign(r.views[0], value.ptr(), quiet);
       } else if (PyTuple_CheckExact(value.ptr()) && static_cast<size_t>(PyTuple_GET_SIZE(value.ptr())) == r.views.size()) {
         for (size_t i = 0; i < r.views.size(); ++i)
-          assign(r.views[i], PyTuple_GET_ITEM(value.ptr(), static_cast<Py_ssize_t>(i)));
+          assign(r.views[i], PyTuple_GET_ITEM(value.ptr(), static_cast<Py_ssize_t>(i)), quiet);
       } else {  // unpacked as the Python pieces unpack it (a ValueError when the count differs)
         assign_parts(r.views_tuple, value);
       }
@@ -238,12 +367,13 @@ struct InputWriter {
         if (!item && PyErr_Occurred()) throw nb::python_error();
         value = nb::borrow(item ? item : Py_None);
       } else {
+        quiet.enter();
         value = measured_forces.attr("get")(m.name);
       }
       if (value.is_none()) {
         *m.flag = 0.0;
       } else {
-        assign(m.force, value.ptr());
+        assign(m.force, value.ptr(), quiet);
         *m.flag = 1.0;
       }
     }
@@ -277,7 +407,7 @@ struct PyTick {
   /// ``measured`` (contact name, force view, flag view); slots index the bound input buffer, views are
   /// C-contiguous float64 views into it.
   void bind_inputs(nb::list scalars, nb::list arrays, nb::list references, nb::list measured, nb::object constant_type,
-                   nb::object assign_parts) {
+                   nb::object sampled_type, nb::object assign_parts, nb::object silence, nb::object restore) {
     auto buffer = nb::cast<Array>(buffers[0]);
     double* data = buffer.data();
     const long n = static_cast<long>(buffer.size());
@@ -318,55 +448,51 @@ struct PyTick {
       w.measured.push_back({nb::borrow(at(t, 0)), Target(at(t, 1)), flag.data});
     }
     w.constant_type = constant_type;
+    w.sampled_type = sampled_type;
+    w.silence = silence;
+    w.restore = restore;
     w.assign_parts = assign_parts;
     w.all = nb::steal(PySlice_New(nullptr, nullptr, nullptr));
     inputs = std::move(w);
   }
 
   /// Write the inputs (t and ``measured``, a mapping of contact names to forces) then run the tick.
-  int run_with_inputs(ConstVector q, ConstVector v, double t, nb::handle measured) {
+  int run_with_inputs(nb::handle q, nb::handle v, double t, nb::handle measured) {
     if (!inputs.buffer) throw std::logic_error("NativeTick: inputs not bound");
+    const Float64Buffer qb(q.ptr()), vb(v.ptr());  // refused before any input is read
+    const double* q_data = state_vector(qb, tick->state->nq, "q");
+    const double* v_data = state_vector(vb, tick->state->nv, "v");
     const auto start = std::chrono::steady_clock::now();
     inputs.write(t, measured);
     info_[wbc::INFO_INPUTS] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return run(q, v, t);
+    return tick_at(q_data, v_data, t);
   }
 
   /// ``run_with_inputs`` for the fast lane of QPController.compute: ``measured`` must be a dict whose values are
   /// all C-contiguous float64 arrays of three finite numbers (what the Python path's clean_measurements keeps as
   /// they are), else TICK_UNUSUAL_MEASUREMENT is returned before anything is written or run.
-  int run_fast(ConstVector q, ConstVector v, double t, nb::handle measured) {
+  int run_fast(nb::handle q, nb::handle v, double t, nb::handle measured) {
     if (!PyDict_CheckExact(measured.ptr())) return wbc::TICK_UNUSUAL_MEASUREMENT;
     PyObject *key, *value;
     Py_ssize_t pos = 0;
-    while (PyDict_Next(measured.ptr(), &pos, &key, &value))
-      if (!finite_3_vector(value)) return wbc::TICK_UNUSUAL_MEASUREMENT;
+    while (PyDict_Next(measured.ptr(), &pos, &key, &value)) {
+      const Float64Buffer b(value);
+      if (!(b.is_vector(3) && std::isfinite(b.data()[0]) && std::isfinite(b.data()[1]) && std::isfinite(b.data()[2])))
+        return wbc::TICK_UNUSUAL_MEASUREMENT;
+    }
     return run_with_inputs(q, v, t, measured);
-  }
-
-  static bool finite_3_vector(PyObject* value) {
-    if (!PyObject_CheckBuffer(value)) return false;
-    Py_buffer b;
-    if (PyObject_GetBuffer(value, &b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
-      PyErr_Clear();
-      return false;
-    }
-    bool ok = b.itemsize == 8 && b.format && std::strcmp(b.format, "d") == 0 && b.ndim == 1 && b.shape[0] == 3;
-    if (ok) {
-      const double* d = static_cast<const double*>(b.buf);
-      ok = std::isfinite(d[0]) && std::isfinite(d[1]) && std::isfinite(d[2]);
-    }
-    PyBuffer_Release(&b);
-    return ok;
   }
 
   double* info_ = nullptr;  // the bound info buffer (TickInfo)
 
-  int run(ConstVector q, ConstVector v, double t) {
-    if (q.shape(0) != static_cast<size_t>(tick->state->nq) || v.shape(0) != static_cast<size_t>(tick->state->nv))
-      throw std::invalid_argument("q and v need nq and nv entries");
-    Eigen::Map<const Eigen::VectorXd> qm(q.data(), tick->state->nq), vm(v.data(), tick->state->nv);
-    return tick->tick(qm, vm, t);
+  int run(nb::handle q, nb::handle v, double t) {
+    const Float64Buffer qb(q.ptr()), vb(v.ptr());
+    return tick_at(state_vector(qb, tick->state->nq, "q"), state_vector(vb, tick->state->nv, "v"), t);
+  }
+
+  int tick_at(const double* q, const double* v, double t) {
+    const int nq = tick->state->nq, nv = tick->state->nv;
+    return tick->tick(Eigen::Map<const Eigen::VectorXd>(q, nq), Eigen::Map<const Eigen::VectorXd>(v, nv), t);
   }
 
   nb::dict problem() const {
@@ -416,10 +542,15 @@ int pytick_traverse(PyObject* self, visitproc visit, void* arg) {
     Py_VISIT(r.piece.ptr());
     Py_VISIT(r.views_tuple.ptr());
     Py_VISIT(r.written.ptr());
+    Py_VISIT(r.sampled.ref.ptr());
+    Py_VISIT(r.sampled.tables.ptr());
     for (const auto& v : r.views) Py_VISIT(v.view.ptr());
   }
   for (const auto& m : w.measured) Py_VISIT(m.force.view.ptr());
   Py_VISIT(w.constant_type.ptr());
+  Py_VISIT(w.sampled_type.ptr());
+  Py_VISIT(w.silence.ptr());
+  Py_VISIT(w.restore.ptr());
   Py_VISIT(w.assign_parts.ptr());
   Py_VISIT(Py_TYPE(self));
   return 0;
@@ -475,14 +606,14 @@ NB_MODULE(_native, m) {
            "info: update, assembly and solve seconds, the iterations, the seconds ``run`` spent writing the "
            "inputs); kept alive here.")
       .def("bind_inputs", &PyTick::bind_inputs, "scalars"_a, "arrays"_a, "references"_a, "measured"_a,
-           "constant_type"_a, "assign_parts"_a,
+           "constant_type"_a, "sampled_type"_a, "assign_parts"_a, "silence"_a, "restore"_a,
            "The sources of the per-tick inputs, read from the Python pieces by ``run`` (wbc/native.py).")
-      .def("run", &PyTick::run_with_inputs, "q"_a.noconvert(), "v"_a.noconvert(), "t"_a, "measured"_a,
+      .def("run", &PyTick::run_with_inputs, "q"_a, "v"_a, "t"_a, "measured"_a,
            "Write the inputs (bind_inputs) at time t (s) with the measured forces, then tick (see ``tick``).")
-      .def("run_fast", &PyTick::run_fast, "q"_a.noconvert(), "v"_a.noconvert(), "t"_a, "measured"_a,
+      .def("run_fast", &PyTick::run_fast, "q"_a, "v"_a, "t"_a, "measured"_a,
            "``run`` when ``measured`` is a dict of C-contiguous float64 3-vectors of finite numbers, else status 6 "
            "(nothing written or run): QPController.compute's fast lane.")
-      .def("tick", &PyTick::run, "q"_a.noconvert(), "v"_a.noconvert(), "t"_a,
+      .def("tick", &PyTick::run, "q"_a, "v"_a, "t"_a,
            "One tick at (q, v) and time t (s): returns the status code (0 ok, 1 invalid weight, 2 non-finite "
            "reference, 3 solver failed, 4 non-finite solution, 5 non-finite q or v or t: nothing run); x is "
            "written into the bound buffer.")

@@ -83,22 +83,23 @@ void RobotState::update(const Eigen::Ref<const Eigen::VectorXd>& q_in, const Eig
   auto& data = I.data;
   q = q_in;
   v = v_in;
-  // the calls of wbc/state.py, in its order (the Eigen::VectorXd arguments resolve to the library's
-  // explicit instantiations, the ones pinocchio's Python bindings call)
+  // the calls of wbc/state.py (the Eigen::VectorXd arguments resolve to the library's explicit
+  // instantiations, the ones pinocchio's Python bindings call), the frames' placements updated for the
+  // registered frames only
   pin::forwardKinematics(model, data, q, v, I.zero);
-  pin::updateFramePlacements(model, data);
-  for (size_t k = 0; k < I.frame_ids.size(); ++k) {
-    const auto fid = I.frame_ids[k];
-    drift[k].head<3>() = pin::getFrameClassicalAcceleration(model, data, fid, pin::LOCAL_WORLD_ALIGNED).linear();
-    drift[k].tail<3>() = pin::getFrameAcceleration(model, data, fid, pin::LOCAL_WORLD_ALIGNED).angular();
-    velocity[k] = pin::getFrameVelocity(model, data, fid, pin::LOCAL_WORLD_ALIGNED).toVector();
-    position[k] = data.oMf[fid].translation();
-    rotation[k] = data.oMf[fid].rotation();
-  }
   pin::computeJointJacobians(model, data);  // at the placements forwardKinematics just computed
   for (size_t k = 0; k < I.frame_ids.size(); ++k) {
+    const auto fid = I.frame_ids[k];
+    pin::updateFramePlacement(model, data, fid);
+    const pin::Motion a = pin::getFrameAcceleration(model, data, fid, pin::LOCAL_WORLD_ALIGNED);
+    const pin::Motion vf = pin::getFrameVelocity(model, data, fid, pin::LOCAL_WORLD_ALIGNED);
+    drift[k].head<3>() = a.linear() + vf.angular().cross(vf.linear());  // getFrameClassicalAcceleration's
+    drift[k].tail<3>() = a.angular();
+    velocity[k] = vf.toVector();
+    position[k] = data.oMf[fid].translation();
+    rotation[k] = data.oMf[fid].rotation();
     I.Jframe.setZero();
-    pin::getFrameJacobian(model, data, I.frame_ids[k], pin::LOCAL_WORLD_ALIGNED, I.Jframe);
+    pin::getFrameJacobian(model, data, fid, pin::LOCAL_WORLD_ALIGNED, I.Jframe);
     J[k] = I.Jframe;
   }
   pin::crba(model, data, q, pin::Convention::LOCAL);
