@@ -22,9 +22,10 @@ A spec is a JSON-able dict::
 ``args`` are the keyword arguments of the ``tasks`` class named by ``kind``, with two special values:
 ``{"table": NAME}`` stands for a reference tabulated per tick (over the arrays ``NAME/value``,
 ``NAME/velocity``, ``NAME/acceleration`` of the case's tables: the tree's ``wbc.reference.SampledReference``,
-which the compiled tick samples in C++, or ``TabulatedReference`` here, the same rule, on a tree without it) and ``{"contact": NAME}`` for
-the contact object of that name (a ``ContactForceTask``'s contact).  A contact's ``surface`` is never passed:
-the cases use ``kp = 0`` on their contacts, so the gap term (the only use of the surface) is zero.
+which the compiled tick samples in C++, or ``TabulatedReference`` here, the same rule, on a tree without it)
+and ``{"contact": NAME}`` for the contact object of that name (a ``ContactForceTask``'s contact).  A
+contact's ``surface`` is never passed: the cases use ``kp = 0`` on their contacts, so the gap term (the only
+use of the surface) is zero.
 """
 
 from __future__ import annotations

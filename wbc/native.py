@@ -118,8 +118,8 @@ class NotNative(Exception):
 @dataclass(frozen=True)
 class ReferenceInput:
     """Each tick: ``ref = piece.<attr>``; unless it is the ``ConstantReference`` last written, ``value = ref(t)``
-    (sampled in C++ when ref is a ``SampledReference``) goes into ``views`` (one view: ``views[0][:] = value``; more: ``p, v, a = value`` and each part into its
-    view, ``_assign_parts``)."""
+    (sampled in C++ when ref is a ``SampledReference``) goes into ``views`` (one view: ``views[0][:] = value``;
+    more: ``p, v, a = value`` and each part into its view, ``_assign_parts``)."""
 
     attr: str
     views: tuple[np.ndarray, ...]

@@ -57,9 +57,11 @@ class SampledReference:
         for i, table in enumerate(tables):
             arr = np.array(table, dtype=np.float64, order="C")
             if arr.ndim < 2 or arr.shape[0] == 0:
-                raise ValueError(f"SampledReference: table {i} must be (n, ...) with n >= 1 rows, got shape {arr.shape}")
+                raise ValueError(f"SampledReference: table {i} must be (n, ...) with n >= 1 rows, "
+                                 f"got shape {arr.shape}")
             if copies and arr.shape[0] != copies[0].shape[0]:
-                raise ValueError(f"SampledReference: table {i} has {arr.shape[0]} rows, table 0 has {copies[0].shape[0]}")
+                raise ValueError(f"SampledReference: table {i} has {arr.shape[0]} rows, "
+                                 f"table 0 has {copies[0].shape[0]}")
             if not np.all(np.isfinite(arr)):
                 raise ValueError(f"SampledReference: table {i} holds NaN or inf")
             arr.flags.writeable = False

@@ -259,7 +259,8 @@ class TsidPeer:
                 if "orientation" in a:
                     o = a["orientation"]
                     pos12[:, 3:] = [R.reshape(9, order="F") for R in case.table(o)[:case.n]]
-                    vel6[:, 3:], acc6[:, 3:] = case.table(o, "velocity")[:case.n], case.table(o, "acceleration")[:case.n]
+                    vel6[:, 3:] = case.table(o, "velocity")[:case.n]
+                    acc6[:, 3:] = case.table(o, "acceleration")[:case.n]
                 parts = (pos12, vel6, acc6)
             elif kind == "com":
                 parts = tuple(case.table(a["reference"], x)[:case.n] for x in ("value", "velocity", "acceleration"))
