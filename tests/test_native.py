@@ -641,6 +641,29 @@ def test_native_conditioning_ratio_is_the_python_one(panda, eliminate, rng):
         assert ratio == pytest.approx(nat.conditioning().ratio, rel=1e-9, abs=1e-12), k
 
 
+def test_native_conditioning_with_rows_dependent_by_design(panda, rng):
+    """A contact and a frame task on the same tool point (three rows the same by design, a structural zero the
+    Gram matrix cannot tell from a lost direction): the compiled tick's ratio is still
+    ``QPController.conditioning``'s on 40 checks, while it goes straight to its SVD and retries the Gram matrix;
+    and on the free arm (the Gram matrix settles it) too."""
+    def dependent():  # the posture's weight is below primary_weight_ratio: B is the six rows of rank three
+        c = contacts_of(panda)["pyramid4"]()
+        return regularised([FramePositionTask(panda.tool_frame, panda_pose(panda).translation, weight=1.0),
+                            PostureTask(panda.q0, weight=1e-3)], [c])
+
+    def free():
+        return regularised([FramePositionTask(panda.tool_frame, panda_pose(panda).translation, weight=1.0),
+                            PostureTask(panda.q0, weight=0.5)])
+
+    for make in (dependent, free):
+        _, nat = pair(panda, make, True)
+        for k in range(40):
+            q, v = random_state(panda, rng)
+            nat.compute(q, v, 0.001 * k)
+            ratio = nat._native.conditioning(nat.primary_weight_ratio, nat.STRUCTURAL_RANK)
+            assert ratio == pytest.approx(nat.conditioning().ratio, rel=1e-9, abs=1e-12), (make.__name__, k)
+
+
 def test_reference_values_of_every_form_are_written_as_numpy_would(panda, rng):
     """The compiled tick reads the references itself, copying a C-contiguous float64 array of the right shape
     and leaving any other value to numpy's assignment: lists, a list instead of a tuple, float32, a strided

@@ -454,7 +454,8 @@ class QPController(Controller):
         ``NEAR_SINGULARITY`` (an OK tick) or the message extended (a NONFINITE_MEASUREMENT one) when
         ρ < ``singularity_tolerance``.  A good tick runs it when it is due (``_result``): every
         ``singularity_check_period`` ticks, and every tick while the last check found ρ below the tolerance; far
-        from any singularity a tick pays one check (one small SVD) per period, and nothing in between."""
+        from any singularity a tick pays one check per period (one small SVD, or on the compiled path the
+        eigenvalues of the rows' Gram matrix when they settle it), and nothing in between."""
         self._singularity_countdown = self.singularity_check_period
         if self._native_conditioning:  # ρ in C++ (the same rows, the same ratio); the Python one to name the rows
             ratio = self._native.conditioning(self.primary_weight_ratio, self.STRUCTURAL_RANK)

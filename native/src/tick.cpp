@@ -1,5 +1,6 @@
 #include "tick.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
 #include <map>
@@ -10,6 +11,8 @@ namespace wbc {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr double GRAM_TRUSTED = 1e-6;  // the smallest ρ² that conditioning takes from the Gram matrix
+constexpr int GRAM_RETRY = 16;  // checks straight to the SVD after the Gram matrix did not settle one
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 template <class Factory>
@@ -146,6 +149,22 @@ double NativeTick::conditioning(double weight_ratio, double structural_rank) con
     else
       B.middleRows(r, n) = f.A_task.block(first, 0, n, nv);
     r += n;
+  }
+  // σ² are the eigenvalues of the smaller Gram matrix (B Bᵀ or Bᵀ B), several times cheaper than an SVD of B;
+  // their absolute error is about ε λ_max, so ρ² = λ_min / λ_max is trusted only when it is at least
+  // GRAM_TRUSTED (ρ ≥ 1e-3, then exact to about 1e-10 relative) and no σ is near the structural cut; below,
+  // nearly lost or structurally dependent rows, the SVD decides as before
+  if (gram_skips_ > 0) {
+    --gram_skips_;
+  } else {
+    const Eigen::MatrixXd G = rows <= nv ? Eigen::MatrixXd(B * B.transpose()) : Eigen::MatrixXd(B.transpose() * B);
+    const Eigen::VectorXd lambda =
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(G, Eigen::EigenvaluesOnly).eigenvalues();  // ascending
+    const double l_max = lambda[lambda.size() - 1], l_min = lambda[0];
+    if (!(l_max > 0.0)) return 1.0;
+    const double trusted = std::max(GRAM_TRUSTED, 4.0 * structural_rank * structural_rank);
+    if (l_min >= trusted * l_max) return std::sqrt(l_min / l_max);
+    gram_skips_ = GRAM_RETRY;  // not settled: dependent rows, which usually stay so
   }
   const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(B).singularValues();  // descending
   if (!(sv.size() > 0) || sv[0] <= 0.0) return 1.0;

@@ -62,7 +62,9 @@ class NativeTick {
   /// computes it (wbc/qp_controller.py): the active contacts' J_c rows and the q̈ blocks of the tasks with a
   /// weight > 0, at least ``weight_ratio`` times the largest task weight and a q̈ block that is not zero;
   /// singular values at or below ``structural_rank`` σ_max left out; 1 when there are no such rows or
-  /// σ_max = 0.  Dimensionless.
+  /// σ_max = 0.  Dimensionless.  From the eigenvalues of the rows' Gram matrix when they settle it (no σ below
+  /// 1e-3 σ_max), else from an SVD; a task set whose rows are dependent by design (where the Gram matrix never
+  /// settles it) goes straight to the SVD, trying the Gram matrix again every ``GRAM_RETRY`` checks.
   double conditioning(double weight_ratio, double structural_rank) const;
 
   void reset();
@@ -90,6 +92,7 @@ class NativeTick {
   double* info_ = nullptr;
   SolveResult result_;
   std::array<double, 3> timings_{0.0, 0.0, 0.0};
+  mutable int gram_skips_ = 0;  // checks left that go straight to the SVD (conditioning)
 };
 
 }  // namespace wbc
