@@ -80,7 +80,6 @@ class PlacoPeer:
         s.torque_cost = 0.0
         self.hidden = float(case.spec.get("hidden_regularization", 0.0))
         self.frame_tasks: list = []  # (position task or None, its rows, orientation task or None, its rows)
-        self.force_rows: list | None = None  # each contact's f* per tick (target_force)
         self.keep: list = []  # PlaCo objects kept alive beside the solver
         self.contacts: list = []  # (args, contact, B, force reference or None)
         force_tasks, force_reg = {}, 0.0
@@ -109,6 +108,7 @@ class PlacoPeer:
             if kind != "PointContact":
                 raise Unsupported(f"contact kind {kind}")
             self._point_contact(a, force_tasks.get(a["name"]), max(force_reg, 0.0))
+        self.force_rows = self.force_targets()  # each contact's f* per tick (target_force)
         for p in case.pieces("constraints"):
             kind, a = p["kind"], p["args"]
             if kind != "TorqueLimits":
@@ -192,17 +192,19 @@ class PlacoPeer:
         self.contacts.append((a, c, B, task, reference))
 
     # ---------------------------------------------------------------- one tick
+    def force_targets(self) -> list[list[np.ndarray]]:
+        """f* (WORLD) of each contact at every tick of the case (zeros without a force task), made once."""
+        rows = []
+        for a, c, B, _, reference in self.contacts:
+            if reference is None:
+                rows.append([np.zeros(3)] * self.case.n)
+            else:
+                force_task, share = reference
+                rows.append([B @ (f * share) for f in self.case.table(force_task["reference"])[:self.case.n]])
+        return rows
+
     def target_force(self, k: int) -> list[np.ndarray]:
-        """f* (WORLD) of each contact at tick k (zeros without a force task), looked up in rows made once."""
-        if self.force_rows is None:
-            self.force_rows = []
-            for a, c, B, _, reference in self.contacts:
-                if reference is None:
-                    self.force_rows.append([np.zeros(3)] * self.case.n)
-                else:
-                    force_task, share = reference
-                    table = self.case.table(force_task["reference"])[:self.case.n]
-                    self.force_rows.append([B @ (f * share) for f in table])
+        """f* (WORLD) of each contact at tick k (``force_targets``' rows)."""
         return [rows[k] for rows in self.force_rows]
 
     def tick(self, k: int) -> tuple:
