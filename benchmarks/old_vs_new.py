@@ -33,7 +33,7 @@ from scenarios.cli.output import progress
 
 from cases import CASES, STATES_CACHE, prepare, write_case_file
 from options import add_cache, add_cases, add_out, add_rounds, add_ticks, add_warmup, name_list
-from report import RESULTS, ROOT, Run, markdown_table, summary, write
+from report import RESULTS, ROOT, Run, markdown_table, rounds_summary, summary, write
 from spec import OLD_KINDS, kinds_used
 
 DEFAULT_COMMIT = "884ef99"  # the session's start (issue 11's "today")
@@ -193,10 +193,8 @@ def summarise(per: dict[str, list], why: dict[str, str]) -> dict:
         if label in why or not outs:
             entry["participants"][label] = {"status": "skipped", "reason": why.get(label, "no run")}
             continue
-        rounds = [summary(o["total"]) for o in outs]
-        e = {"status": "ok", "rounds": len(outs), "failed_ticks": int(max((~o["ok"]).sum() for o in outs)),
-             "p50_us": float(np.median([x["p50"] for x in rounds])), "p95_us": float(np.median([x["p95"] for x in rounds])),
-             "p50_per_round_us": [x["p50"] for x in rounds], "p50_best_us": float(min(x["p50"] for x in rounds)),
+        e = {"status": "ok", **rounds_summary(o["total"] for o in outs),
+             "failed_ticks": int(max((~o["ok"]).sum() for o in outs)),
              "parts_p50_us": {part: float(np.median([summary(o[part])["p50"] for o in outs]))
                               for part in ("update", "assembly", "solve")}}
         if old and label != "old":

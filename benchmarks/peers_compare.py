@@ -48,7 +48,7 @@ from scenarios.cli.output import progress
 from cases import CASES, STATES_CACHE, Prepared, prepare, write_case_file
 from options import (add_cache, add_cases, add_formulations, add_out, add_paths, add_rounds, add_solvers, add_ticks,
                      add_warmup, nonnegative_int)
-from report import RESULTS, ROOT, Run, markdown_table, native_status, summary, write
+from report import RESULTS, ROOT, Run, markdown_table, native_status, rounds_summary, write
 from spec import piece
 
 HERE = Path(__file__).resolve().parent
@@ -205,11 +205,8 @@ def compare_case(prepared: Prepared, participants: list[Participant], args: argp
         if p.label in why or not runs[p.label]:
             entry["participants"][p.label] = {"status": "skipped", "reason": why.get(p.label, "did not run")}
             continue
-        per_round = [summary(o["total"]) for o in runs[p.label]]
         last = runs[p.label][-1]
-        e = {"status": "ok", "rounds": len(per_round), "p50_us": float(np.median([x["p50"] for x in per_round])),
-             "p95_us": float(np.median([x["p95"] for x in per_round])),
-             "p50_per_round_us": [x["p50"] for x in per_round], "p50_best_us": float(min(x["p50"] for x in per_round)),
+        e = {"status": "ok", **rounds_summary(o["total"] for o in runs[p.label]),
              "failed_ticks": int((~last["ok"]).sum()),
              "notes": last["meta"].get("notes", []), "left_out": last["meta"].get("left_out", []),
              "versions": {k: last["meta"][k] for k in ("placo", "tsid", "pinocchio", "python", "wbc", "path_ran")

@@ -164,6 +164,16 @@ def summary(seconds: Iterable[float]) -> dict[str, float]:
     return out
 
 
+def rounds_summary(per_round_seconds: Iterable[Iterable[float]]) -> dict:
+    """One participant's rounds (each a process's per-tick times, s): the median over rounds of each round's p50
+    and p95 (µs), every round's p50 and the fastest round's (the machine's speed may change between rounds)."""
+    rounds = [summary(seconds) for seconds in per_round_seconds]
+    p50s = [x["p50"] for x in rounds]
+    return {"rounds": len(rounds), "p50_us": float(np.median(p50s)),
+            "p95_us": float(np.median([x["p95"] for x in rounds])), "p50_per_round_us": p50s,
+            "p50_best_us": float(min(p50s))}
+
+
 def markdown_table(headers: Sequence[str], rows: Iterable[Sequence]) -> list[str]:
     """A markdown table; floats with 4 significant digits (``n/a`` for NaN and None)."""
     def cell(x: object) -> str:

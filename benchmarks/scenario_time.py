@@ -61,8 +61,8 @@ def imported_from(tree: Path, work: Path, isolated: bool) -> str:
     script = work / "imported_from.py"
     script.parent.mkdir(parents=True, exist_ok=True)
     script.write_text("import os, wbc\nprint(os.path.dirname(os.path.dirname(os.path.abspath(wbc.__file__))))\n")
-    r = subprocess.run(python_on(script, isolated), env=dict(os.environ, PYTHONPATH=str(tree)), check=False, capture_output=True,
-                       text=True, cwd=str(tree))
+    r = subprocess.run(python_on(script, isolated), env=dict(os.environ, PYTHONPATH=str(tree)), check=False,
+                       capture_output=True, text=True, cwd=str(tree))
     return r.stdout.strip()
 
 
@@ -70,8 +70,8 @@ def run_compare(tree: Path, out_dir: Path, args, isolated: bool) -> tuple[float 
     """One ``compare.py`` process on ``tree``: (its wall time in s, "") or (None, why it failed)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
-    cmd = [*python_on(tree / SCRIPT, isolated), "--controller", ",".join(args.controller), "--scenarios", ",".join(args.scenarios),
-           "--duration", str(args.duration), "--out", str(out_dir)]
+    cmd = [*python_on(tree / SCRIPT, isolated), "--controller", ",".join(args.controller),
+           "--scenarios", ",".join(args.scenarios), "--duration", str(args.duration), "--out", str(out_dir)]
     t0 = time.perf_counter()
     r = subprocess.run(cmd, env=env, check=False, capture_output=True, text=True, cwd=str(tree))
     seconds = time.perf_counter() - t0

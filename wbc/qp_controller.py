@@ -49,7 +49,6 @@ _FLOAT64 = np.dtype(np.float64)
 _CHECKED_STATUSES = (Status.OK, Status.NONFINITE_MEASUREMENT)  # a good tick's, before the conditioning check
 _NO_MEASUREMENTS: dict = {}  # what compute's fast lane hands the tick (never written to)
 _NATIVE_OK = native.OK  # a good tick's status code (read once per tick in compute's fast lane)
-_STATUS_OK = Status.OK
 _clock = time.perf_counter  # seconds (one attribute lookup less per reading in the fast lane)
 
 
@@ -270,27 +269,19 @@ class QPController(Controller):
 
     def _native_ok(self, q: np.ndarray, v: np.ndarray, start: float) -> ControlResult:
         """The result of an OK tick of the fast lane (the call started at ``start``, ``time.perf_counter``), with
-        its ``total`` time: ``_result``'s record, built here directly when no conditioning check is due."""
+        its ``total`` time."""
         n = self._native
         self._last_finite_q = n.q_last
         x = n.x.copy()
         self.last_x = x
         update, assembly, solve, iterations, inputs = n.info.tolist()
-        call = _clock() - start
         timings = {"update": update, "assembly": assembly, "solve": solve, "inputs": inputs,
-                   "native_call": call - inputs, "total": 0.0}
-        countdown = self._singularity_countdown - 1
-        if countdown > 0 and not self._near_singularity:  # no conditioning check due (_result's condition)
-            self._singularity_countdown = countdown
-            qdd, tau, forces = self._read_out
-            result = ControlResult(x[tau], x[qdd], {name: x[sl] for name, sl in forces} if forces else {}, _STATUS_OK,
-                                   "", int(iterations), timings, self.path)
-        else:
-            try:
-                result = self._result(x, _STATUS_OK, "", int(iterations), timings)
-            except Exception as exc:  # the conditioning check in Python (near a singularity) failed
-                result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
-        timings["total"] = _clock() - start
+                   "native_call": _clock() - start - inputs, "total": 0.0}
+        try:
+            result = self._result(x, Status.OK, "", int(iterations), timings)
+        except Exception as exc:  # the conditioning check in Python (near a singularity) failed
+            result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+        result.timings["total"] = _clock() - start
         return result
 
     def _raised_while_writing_inputs(self, q: np.ndarray, v: np.ndarray, t, exc: Exception) -> ControlResult:

@@ -49,6 +49,14 @@ class Float64Buffer {
     return true;
   }
   bool is_vector(Py_ssize_t n) const { return ok && b_.ndim == 1 && b_.shape[0] == n; }
+  /// ok, with rows of this shape: (rows(), *shape)
+  bool has_rows_of(const std::vector<Py_ssize_t>& shape) const {
+    if (!ok || b_.ndim != static_cast<int>(shape.size()) + 1) return false;
+    for (size_t i = 0; i < shape.size(); ++i)
+      if (b_.shape[i + 1] != shape[i]) return false;
+    return true;
+  }
+  Py_ssize_t rows() const { return b_.shape[0]; }
   const double* data() const { return static_cast<const double*>(b_.buf); }
 
   bool ok = false;
@@ -156,24 +164,19 @@ struct Sampled {
   std::vector<size_t> row;  // entries per row of each table
 
   /// Take ``ref`` (an exact SampledReference) when each of its tables is a C-contiguous float64 array whose rows
-  /// have the shape of the matching view (as many tables as views); false (and nothing kept) otherwise.
+  /// have the shape of the matching view (as many tables as views); false (and nothing kept) otherwise.  The
+  /// tables' data stay where they are while ``tables`` holds them (read-only numpy arrays, never resized).
   bool bind(nb::handle candidate, const std::vector<Target>& views) {
     nb::object tuple = candidate.attr("tables");
     if (!PyTuple_CheckExact(tuple.ptr()) || static_cast<size_t>(PyTuple_GET_SIZE(tuple.ptr())) != views.size())
       return false;
     Sampled s;
     for (size_t i = 0; i < views.size(); ++i) {
-      nb::handle table(PyTuple_GET_ITEM(tuple.ptr(), static_cast<Py_ssize_t>(i)));
-      nb::ndarray<const double, nb::c_contig, nb::device::cpu> arr;
-      if (!nb::try_cast(table, arr, false)) return false;
-      const auto& shape = views[i].shape;
-      if (arr.ndim() != shape.size() + 1) return false;
-      for (size_t d = 0; d < shape.size(); ++d)
-        if (static_cast<Py_ssize_t>(arr.shape(d + 1)) != shape[d]) return false;
-      if (i > 0 && static_cast<double>(arr.shape(0)) != s.last + 1.0) return false;
-      s.last = static_cast<double>(arr.shape(0)) - 1.0;
-      if (s.last < 0.0) return false;
-      s.data.push_back(arr.data());
+      const Float64Buffer table(PyTuple_GET_ITEM(tuple.ptr(), static_cast<Py_ssize_t>(i)));
+      if (!table.has_rows_of(views[i].shape) || table.rows() < 1) return false;
+      if (i > 0 && static_cast<double>(table.rows()) != s.last + 1.0) return false;
+      s.last = static_cast<double>(table.rows()) - 1.0;
+      s.data.push_back(table.data());
       s.row.push_back(views[i].size);
     }
     s.t0 = nb::cast<double>(candidate.attr("t0"));
