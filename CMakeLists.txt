@@ -16,6 +16,11 @@ execute_process(
   COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT COMMAND_ERROR_IS_FATAL ANY)
 find_package(nanobind CONFIG REQUIRED)
+# numpy's C API headers (the record of an OK tick, native/src/module.cpp): numpy >= 2 builds a module that
+# also runs against numpy 1.x
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
+  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE NUMPY_INCLUDE_DIR COMMAND_ERROR_IS_FATAL ANY)
 
 # <site-packages>/cmeel.prefix of the interpreter that runs the build (pip's isolated build environment)
 execute_process(
@@ -41,6 +46,7 @@ file(GLOB WBC_NATIVE_SOURCES CONFIGURE_DEPENDS
 
 # NOMINSIZE: nanobind would compile with -Os
 nanobind_add_module(_native NB_STATIC NOMINSIZE ${WBC_NATIVE_SOURCES})
+target_include_directories(_native PRIVATE "${NUMPY_INCLUDE_DIR}")
 target_link_libraries(_native PRIVATE pinocchio::pinocchio_default eiquadprog::eiquadprog proxsuite::proxsuite)
 # -O3 but never -march=native: Eigen's alignment must match the prebuilt libpinocchio's (it segfaults)
 target_compile_options(_native PRIVATE -O3)

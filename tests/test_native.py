@@ -810,3 +810,58 @@ def test_references_swapped_between_sampled_constant_and_callable(panda, rng):
             ctrl.tasks[0].position = ref
         t = 0.001 * (k % 3)
         assert_same(py.compute(q, v, t), nat.compute(q, v, t), f"swap {k}")
+
+
+def test_fast_lane_record_is_the_python_paths_and_checks_on_the_same_ticks(panda, rng):
+    """The ControlResult of an OK tick of compute's fast lane is made in C++ (``run_record``): the same fields
+    as the Python path's record (field by field, ``dataclasses.fields``), its τ, q̈ and forces fresh views of
+    one new x (``last_x``, writable, not the tick's buffer), its timings the same keys.  The conditioning check
+    runs on the same ticks on both paths (every ``singularity_check_period`` good ticks, every tick while
+    near the singular stretched-out pose, then every period again), and a NEAR_SINGULARITY tick says the same."""
+    import dataclasses
+
+    from wbc import ControlResult
+
+    def make():  # a full pose task: near the stretched-out pose its rows nearly lose rank
+        c = contacts_of(panda)["pyramid4"]()
+        return regularised([frame_tasks(panda)["pose"](), PostureTask(panda.q0, weight=1e-3),
+                            ContactForceTask(c, [0.5, -0.5, 15.0], kp=0.2, ki=5.0)], [c],
+                           [TorqueLimits(panda.torque_limits)])
+
+    py, nat = pair(panda, make, True)
+    assert nat._fast_lane
+    near_stretched = np.full(panda.nq, 1e-3)  # ρ ≈ 7e-4
+    near_stretched[3] = -1e-3
+    checks = {"python": [], "native": []}
+    for ctrl in (py, nat):
+        def counted(*args, _ctrl=ctrl, _original=type(ctrl).singularity_check):
+            checks[_ctrl.path].append(k)
+            return _original(_ctrl, *args)
+        ctrl.singularity_check = counted  # the instance's own: the fast lane (decided from the class) stays
+    states = [random_state(panda, rng) for _ in range(10)] + [(near_stretched, np.zeros(panda.nv))] * 4
+    states += [random_state(panda, rng) for _ in range(16)]
+    previous, statuses = None, []
+    for k, (q, v) in enumerate(states):
+        m = {"c": np.array([0.1, 0.2, 10.0])}
+        a, b = py.compute(q, v, 0.001 * k, m), nat.compute(q, v, 0.001 * k, m)
+        assert_same(a, b, f"tick {k}")
+        assert type(b) is ControlResult
+        for field in dataclasses.fields(ControlResult):
+            x, y = getattr(a, field.name), getattr(b, field.name)
+            if field.name in ("tau", "qdd"):
+                assert type(y) is np.ndarray and y.dtype == np.float64 and y.shape == x.shape
+            elif field.name == "forces":
+                assert type(y) is dict and all(type(f) is np.ndarray and f.shape == (3,) for f in y.values())
+            elif field.name == "timings":
+                assert type(y) is dict and list(y) == ["update", "assembly", "solve", "inputs", "native_call", "total"]
+                assert all(type(s) is float and 0.0 <= s < 1.0 for s in y.values()) and y["total"] >= y["native_call"]
+            elif field.name != "path":
+                assert y == x and type(y) is type(x), (field.name, x, y)
+        if b.status == Status.OK:
+            assert b.qdd.base is b.tau.base is b.forces["c"].base is nat.last_x
+            assert nat.last_x is not nat._native.x and b.tau.flags.writeable
+            assert previous is None or previous.tau.base is not b.tau.base
+        previous = b
+        statuses.append(b.status)
+    assert checks["python"] == checks["native"] == [0, 10, 11, 12, 13, 14, 24], checks
+    assert statuses[10:14] == [Status.NEAR_SINGULARITY] * 4 and set(statuses[:10] + statuses[14:]) == {Status.OK}

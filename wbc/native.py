@@ -34,7 +34,7 @@ becomes a view of it, so that its ``reset`` and reads see the C++ numbers).
 Status codes of a tick (``TickStatus`` in native/src/tick.hpp): ``OK``, ``INVALID_WEIGHT``,
 ``NONFINITE_REFERENCE``, ``SOLVER_FAILED`` (after the solver's own cold retry), ``NONFINITE_SOLUTION``,
 ``NONFINITE_STATE`` (q, v or t holds a NaN or an inf: nothing run; the Python checks then say which), and
-``UNUSUAL_MEASUREMENT`` from ``run_fast`` only (a measured force that is not a C-contiguous float64 3-vector of
+``UNUSUAL_MEASUREMENT`` from ``run_record`` only (a measured force that is not a C-contiguous float64 3-vector of
 finite numbers in a dict: nothing written or run; the Python checks then say what it is).
 ``wbc.qp_controller`` maps them to ``wbc.Status`` and, on the rare failing tick, copies the native rows
 into the Python formulation (``export``) and runs its Python fallbacks on them.
@@ -65,7 +65,7 @@ from typing import Callable, Mapping
 import numpy as np
 import pinocchio as pin
 
-from wbc.controller import restore_float_errors, silence_float_errors
+from wbc.controller import ControlResult, Status, restore_float_errors, silence_float_errors
 from wbc.formulation import QPFormulation
 from wbc.reference import ConstantReference, SampledReference
 from wbc.solvers import ProxsuiteSolver, QPSolver, SolveOutput
@@ -103,7 +103,7 @@ if not UNAVAILABLE:
         UNAVAILABLE = f"wbc._native does not load: {exc}"
 AVAILABLE = _native is not None
 
-# the status codes of NativeTick.tick and .run_fast (native/src/tick.hpp)
+# the status codes of NativeTick.tick and .run_record (native/src/tick.hpp)
 (OK, INVALID_WEIGHT, NONFINITE_REFERENCE, SOLVER_FAILED, NONFINITE_SOLUTION, NONFINITE_STATE,
  UNUSUAL_MEASUREMENT) = range(7)
 
@@ -450,8 +450,14 @@ class NativeQP:
         self._tick.bind_buffers(self.inputs, self.states, self.x, f.state.M, f.state.h, f.Jf, self.q_last, self.info)
         self._tick.bind_inputs(scalars, arrays, references, measured, ConstantReference, SampledReference,
                                _assign_parts, silence_float_errors, restore_float_errors)
+        L = f.layout  # an OK tick's ControlResult, made in C++ by run_record (QPController.compute's fast lane)
+        self._tick.bind_record(ControlResult, Status.OK, "native", L.qdd, L.tau,
+                               [(c.name, L.force_slice(c.name)) for c in f.contacts])
         self._run = self._tick.run
-        self._run_fast = self._tick.run_fast  # QPController.compute's fast lane
+        self._run_record = self._tick.run_record  # QPController.compute's fast lane
+        #: the conditioning check's clock (``check_countdown``, ``near_singularity``: see QPController's
+        #: ``CheckClock``), kept in C++ so that ``run_record`` counts its ticks off it
+        self.check_clock = self._tick
         self.solver_name = self._tick.solver_name
         self.call_time = 0.0  # seconds of the last tick's call into C++ (inputs included)
 

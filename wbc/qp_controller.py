@@ -52,6 +52,18 @@ _NATIVE_OK = native.OK  # a good tick's status code (read once per tick in compu
 _clock = time.perf_counter  # seconds (one attribute lookup less per reading in the fast lane)
 
 
+class CheckClock:
+    """When the next conditioning check is due (``QPController.singularity_check`` sets both): after
+    ``check_countdown`` more good ticks, or at every good tick while ``near_singularity`` (the last check found
+    ρ below the tolerance).  On the compiled path the clock is the C++ tick's own (``NativeQP.check_clock``, the
+    same two attributes), so that the fast lane counts its ticks off it without Python."""
+
+    __slots__ = ("check_countdown", "near_singularity")
+
+    def __init__(self):
+        self.check_countdown, self.near_singularity = 0, False
+
+
 @dataclass(frozen=True)
 class Conditioning:
     """How close the QP's primary rows are to losing rank, at the last assembled tick (``QPController.conditioning``).
@@ -133,7 +145,7 @@ class QPController(Controller):
         self._clip_limits = tau_max
         L = self.formulation.layout  # where the result's pieces sit in x
         self._read_out = (L.qdd, L.tau, [(c.name, L.force_slice(c.name)) for c in self.formulation.contacts])
-        self._singularity_countdown, self._near_singularity = 0, False  # see singularity_check
+        self._check_clock = CheckClock() if self._native is None else self._native.check_clock  # singularity_check
         # the compiled path's own input checks (_checked) and conditioning ratio (singularity_check), unless a
         # subclass changes what they stand for
         cls = type(self)
@@ -145,7 +157,7 @@ class QPController(Controller):
         self._fast_lane = (self._native_checks and self._native_conditioning and cls.compute is QPController.compute
                            and cls._checked is QPController._checked and cls._result is QPController._result
                            and cls.singularity_check is QPController.singularity_check)
-        self._run = self._native._run_fast if self._fast_lane else None
+        self._run = self._native._run_record if self._fast_lane else None
 
     @property
     def contacts(self) -> list[Contact]:
@@ -177,7 +189,7 @@ class QPController(Controller):
         if self._native is not None:
             self._native.reset()
         self.last_x = None
-        self._singularity_countdown, self._near_singularity = 0, False
+        self._check_clock.check_countdown, self._check_clock.near_singularity = 0, False
 
     def recover(self) -> None:
         """The tasks forget their integrators (``Task.forget_integrators``), the solver its warm start; the
@@ -236,20 +248,26 @@ class QPController(Controller):
         """``Controller.compute``; on the compiled path with the usual inputs, its fast lane: one call into C++
         checks the measured forces (a dict of finite float64 3-vectors), writes the inputs (numpy's floating-point
         errors silenced while any Python code of theirs runs: a reference's call, a conversion), checks q, v and
-        t and runs the tick, and an OK tick's result is read out without the Python checks (made in C++).
+        t, runs the tick, and makes an OK tick's ControlResult (the fields ``_result`` gives it) unless its
+        conditioning check is due, which ``_native_ok`` then runs; the Python checks are made in C++.
         Anything else — an input the call refuses, a tick that is not OK — is handed on to the usual way from
         where the tick stopped, so that each reference is read at most once per tick."""
         if not self._fast_lane:
             return Controller.compute(self, q, v, t, measured_forces)
         start = _clock()
         try:  # refuses q, v that are not contiguous float64 (TypeError)
-            code = self._run(q, v, t, _NO_MEASUREMENTS if measured_forces is None else measured_forces)
+            out = self._run(q, v, t, _NO_MEASUREMENTS if measured_forces is None else measured_forces, start)
         except Exception as exc:  # nothing was solved
             if not (self._usual_state(q, v) and isinstance(t, (float, int))):
                 return Controller.compute(self, q, v, t, measured_forces)  # the usual checks say what is wrong
             result = self._guarded(q, v, self._raised_while_writing_inputs, q, v, t, exc)
         else:
-            if code == _NATIVE_OK:
+            if out.__class__ is ControlResult:  # an OK tick, its check not due: the record made in C++
+                self._last_finite_q = self._native.q_last
+                self.last_x = out.qdd.base  # the fresh x whose views the record holds
+                return out
+            code = out  # a status code
+            if code == _NATIVE_OK:  # the conditioning check is due
                 return self._native_ok(q, v, start)
             if code == native.UNUSUAL_MEASUREMENT:  # nothing written or run: the usual checks say what it is
                 return Controller.compute(self, q, v, t, measured_forces)
@@ -268,8 +286,8 @@ class QPController(Controller):
                 and (q.shape, v.shape) == self._state_shapes and q.flags.c_contiguous and v.flags.c_contiguous)
 
     def _native_ok(self, q: np.ndarray, v: np.ndarray, start: float) -> ControlResult:
-        """The result of an OK tick of the fast lane (the call started at ``start``, ``time.perf_counter``), with
-        its ``total`` time."""
+        """The result of an OK tick of the fast lane whose conditioning check is due (the call started at
+        ``start``, ``time.perf_counter``), with its ``total`` time."""
         n = self._native
         self._last_finite_q = n.q_last
         x = n.x.copy()
@@ -361,8 +379,9 @@ class QPController(Controller):
 
     def _result(self, x: np.ndarray, status: Status, message: str, iterations: int, timings: dict) -> ControlResult:
         if status in _CHECKED_STATUSES:  # the conditioning check when it is due (singularity_check)
-            self._singularity_countdown -= 1
-            if self._near_singularity or self._singularity_countdown <= 0:
+            clock = self._check_clock
+            clock.check_countdown -= 1
+            if clock.near_singularity or clock.check_countdown <= 0:
                 status, message = self.singularity_check(x, status, message)
         qdd, tau, forces = self._read_out  # views of x, a fresh array each tick
         # positional: tau, qdd, forces, status, message, iterations, timings, path (a keyword call costs more)
@@ -447,15 +466,16 @@ class QPController(Controller):
         ``singularity_check_period`` ticks, and every tick while the last check found ρ below the tolerance; far
         from any singularity a tick pays one check per period (one small SVD, or on the compiled path the
         eigenvalues of the rows' Gram matrix when they settle it), and nothing in between."""
-        self._singularity_countdown = self.singularity_check_period
+        clock = self._check_clock
+        clock.check_countdown = int(self.singularity_check_period)
         if self._native_conditioning:  # ρ in C++ (the same rows, the same ratio); the Python one to name the rows
             ratio = self._native.conditioning(self.primary_weight_ratio, self.STRUCTURAL_RANK)
             if ratio >= self.singularity_tolerance:
-                self._near_singularity = False
+                clock.near_singularity = False
                 return status, message
         cond = self.conditioning()
-        self._near_singularity = cond.ratio < self.singularity_tolerance
-        if not self._near_singularity:
+        clock.near_singularity = bool(cond.ratio < self.singularity_tolerance)
+        if not clock.near_singularity:
             return status, message
         f = self.formulation
         _, _, owners = self._primary_rows()

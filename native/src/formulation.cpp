@@ -72,7 +72,6 @@ Formulation::Formulation(RobotState& st, std::vector<std::unique_ptr<Task>> task
   H.setZero(n, n);
   g.setZero(n);
   row_.setZero(n);
-  span_.setZero(n);
   nz_.reserve(static_cast<size_t>(n));
   A.setZero(n_eq, n);
   b.setZero(n_eq);
@@ -151,6 +150,7 @@ bool Formulation::assemble(const Tick& tick) {
       }
     }
   }
+  H.triangularView<Eigen::StrictlyLower>() = H.transpose();  // add_row wrote the upper triangle
   if (!eliminate_torques) {
     A.topLeftCorner(nv, nv) = state.M;
     A.block(0, layout.forces(), nv, nf) = -Jf.transpose();
@@ -230,28 +230,37 @@ void Formulation::add_task(size_t i) {
 }
 
 void Formulation::add_row(double w2, double b_r, int lo, int hi) {
-  nz_.clear();
+  int first = hi + 1, last = lo - 1, nnz = 0;
   for (int c = lo; c <= hi; ++c)
-    if (row_[c] != 0.0) nz_.push_back(c);
-  const int nnz = static_cast<int>(nz_.size());
-  if (nnz > 0) {
-    const int first = nz_.front(), span = nz_.back() - first + 1;
-    if (2 * nnz >= span) {  // dense enough: one outer product on the span
-      auto a = span_.head(span);
-      a = row_.segment(first, span);
-      H.block(first, first, span, span).noalias() += (w2 * a) * a.transpose();
-      g.segment(first, span).noalias() -= (w2 * b_r) * a;
-    } else {  // sparse: the nonzero pairs only
-      for (int p = 0; p < nnz; ++p) {
-        const int cp = nz_[p];
-        const double wa = w2 * row_[cp];
-        double* column = &H(0, cp);
-        for (int q = 0; q < nnz; ++q) column[nz_[q]] += wa * row_[nz_[q]];
-        g[cp] -= wa * b_r;
-      }
+    if (row_[c] != 0.0) {
+      first = std::min(first, c);
+      last = c;
+      ++nnz;
+    }
+  if (nnz == 0) return;
+  const int span = last - first + 1;
+  if (2 * nnz >= span) {  // dense enough: the upper triangle of one outer product on the span
+    const double* a = row_.data() + first;
+    for (int j = 0; j < span; ++j) {
+      const double wa = w2 * a[j];
+      if (wa == 0.0) continue;
+      double* column = &H(first, first + j);
+      for (int i = 0; i <= j; ++i) column[i] += wa * a[i];
+      g[first + j] -= wa * b_r;
+    }
+  } else {  // sparse: the nonzero pairs of the upper triangle only
+    nz_.clear();
+    for (int c = first; c <= last; ++c)
+      if (row_[c] != 0.0) nz_.push_back(c);
+    for (int p = 0; p < nnz; ++p) {
+      const int cp = nz_[p];
+      const double wa = w2 * row_[cp];
+      double* column = &H(0, cp);
+      for (int q = 0; q <= p; ++q) column[nz_[q]] += wa * row_[nz_[q]];
+      g[cp] -= wa * b_r;
     }
   }
-  row_.segment(lo, hi - lo + 1).setZero();
+  row_.segment(first, span).setZero();
 }
 
 void Formulation::contact_equalities(int row0, int force_col0) {

@@ -74,11 +74,11 @@ class Formulation {
   void contact_equalities(int row0, int force_col0);
   /// Add task i's rows to H and g (see the file comment).
   void add_task(size_t i);
-  /// H += w2 a aᵀ, g −= w2 b a for the row a held in row_ on [lo, hi] (solver variables; zero elsewhere),
-  /// on its nonzero entries; leaves row_ zero.
+  /// H += w2 a aᵀ (its upper triangle: ``assemble`` mirrors H once all rows are in), g −= w2 b a for the row a
+  /// held in row_ on [lo, hi] (solver variables; zero elsewhere), on its nonzero entries; leaves row_ zero.
   void add_row(double w2, double b, int lo, int hi);
   std::vector<Eigen::MatrixXd> C_contact_;
-  Eigen::VectorXd row_, span_;  // one cost row in the solver's variables (n), and a copy of its nonzero span
+  Eigen::VectorXd row_;  // one cost row in the solver's variables (n)
   std::vector<int> nz_;         // the nonzero entries of row_
 };
 

@@ -14,6 +14,10 @@
 
 #include "tick.hpp"
 
+// numpy's C API (only the record of an OK tick uses it: OkRecord)
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
 namespace nb = nanobind;
 using namespace nb::literals;
 
@@ -383,6 +387,85 @@ struct InputWriter {
   }
 };
 
+/// Seconds on the clock of Python's ``time.perf_counter`` (CLOCK_MONOTONIC on Linux, as std::chrono's
+/// steady_clock): a ``start`` taken in Python and a time taken here can be subtracted.
+double perf_counter() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+/// The ``wbc.ControlResult`` of an OK tick made here (``run_record``, QPController.compute's fast lane): what
+/// ``QPController._native_ok`` makes in Python, the same fields, from a fresh copy of x (``tau``, ``qdd`` and
+/// each contact's force are views of it, as on the Python path).  Made with numpy's C API and without running
+/// the dataclass's ``__init__`` (it only stores its eight fields: the object is ``object.__new__`` with the
+/// fields set as attributes), each of which costs several times more from here; tests/test_native.py holds the
+/// record equal, field by field, to the one the Python path makes.
+struct OkRecord {
+  struct Span {  // x[start:start + size]
+    npy_intp start = 0, size = 0;
+  };
+  nb::object result_type;  // wbc.controller.ControlResult
+  nb::object status_ok;    // wbc.controller.Status.OK
+  nb::object message;      // ""
+  nb::object path;         // "native"
+  nb::object empty;        // () for object.__new__
+  Span qdd, tau;
+  std::vector<std::pair<nb::object, Span>> forces;  // (contact name, its force in x)
+  nb::object fields[8];    // tau, qdd, forces, status, message, iterations, timings, path
+  nb::object keys[6];      // the timings' keys: update, assembly, solve, inputs, native_call, total
+  const double* x = nullptr;  // the tick's solution buffer
+  npy_intp nx = 0;
+
+  bool bound() const { return result_type.is_valid(); }
+
+  static void set_item(const nb::dict& d, const nb::object& key, double value) {
+    PyObject* number = PyFloat_FromDouble(value);
+    if (!number || PyDict_SetItem(d.ptr(), key.ptr(), number) != 0) {
+      Py_XDECREF(number);
+      throw nb::python_error();
+    }
+    Py_DECREF(number);
+  }
+
+  /// base[s.start:s.start + s.size], a view (base: a 1-D float64 array)
+  static nb::object view(const nb::object& base, const Span& s) {
+    double* data = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(base.ptr()))) + s.start;
+    npy_intp size = s.size;
+    PyObject* v = PyArray_New(&PyArray_Type, 1, &size, NPY_DOUBLE, nullptr, data, 0, NPY_ARRAY_CARRAY, nullptr);
+    if (!v) throw nb::python_error();
+    Py_INCREF(base.ptr());
+    if (PyArray_SetBaseObject(reinterpret_cast<PyArrayObject*>(v), base.ptr()) != 0) {  // steals base
+      Py_DECREF(v);
+      throw nb::python_error();
+    }
+    return nb::steal(v);
+  }
+
+  /// The record of the tick whose timings are in ``info`` (TickInfo); ``start``: the ``time.perf_counter()``
+  /// at which compute began (its ``native_call`` and ``total`` times count from it).
+  nb::object make(const double* info, double start) const {
+    npy_intp n = nx;
+    nb::object fresh = nb::steal(PyArray_SimpleNew(1, &n, NPY_DOUBLE));
+    if (!fresh.is_valid()) throw nb::python_error();
+    std::memcpy(PyArray_DATA(reinterpret_cast<PyArrayObject*>(fresh.ptr())), x, static_cast<size_t>(nx) * sizeof(double));
+    nb::dict by_contact;
+    for (const auto& [name, span] : forces) by_contact[name] = view(fresh, span);
+    const double inputs = info[wbc::INFO_INPUTS];
+    const double seconds[6] = {info[wbc::INFO_UPDATE], info[wbc::INFO_ASSEMBLY], info[wbc::INFO_SOLVE], inputs,
+                               perf_counter() - start - inputs, 0.0};
+    nb::dict timings;
+    for (int i = 0; i < 6; ++i) set_item(timings, keys[i], seconds[i]);
+    const nb::object values[8] = {view(fresh, tau), view(fresh, qdd), by_contact, status_ok, message,
+                                  nb::int_(static_cast<long>(info[wbc::INFO_ITERATIONS])), timings, path};
+    nb::object out = nb::steal(PyBaseObject_Type.tp_new(reinterpret_cast<PyTypeObject*>(result_type.ptr()),
+                                                        empty.ptr(), nullptr));
+    if (!out.is_valid()) throw nb::python_error();
+    for (int i = 0; i < 8; ++i)
+      if (PyObject_SetAttr(out.ptr(), fields[i].ptr(), values[i].ptr()) != 0) throw nb::python_error();
+    set_item(timings, keys[5], perf_counter() - start);
+    return out;
+  }
+};
+
 /// The tick and the Python buffers it reads and writes (kept alive here).
 struct PyTick {
   std::unique_ptr<wbc::NativeTick> tick;
@@ -471,7 +554,7 @@ struct PyTick {
     return tick_at(q_data, v_data, t);
   }
 
-  /// ``run_with_inputs`` for the fast lane of QPController.compute: ``measured`` must be a dict whose values are
+  /// ``run_with_inputs`` for the fast lane of QPController.compute (``run_record``): ``measured`` must be a dict whose values are
   /// all C-contiguous float64 arrays of three finite numbers (what the Python path's clean_measurements keeps as
   /// they are), else TICK_UNUSUAL_MEASUREMENT is returned before anything is written or run.
   int run_fast(nb::handle q, nb::handle v, double t, nb::handle measured) {
@@ -487,6 +570,56 @@ struct PyTick {
   }
 
   double* info_ = nullptr;  // the bound info buffer (TickInfo)
+
+  OkRecord record;
+  /// The conditioning check's clock (QPController.singularity_check, which sets both): good ticks until the
+  /// next check, and whether the last one found ρ below the tolerance (then every good tick checks).
+  int check_countdown = 0;
+  bool near_singularity = false;
+
+  /// What ``run_record`` makes an OK tick's ControlResult of: its class, Status.OK, the path's name, the slices
+  /// of q̈ and τ in x, and (contact name, slice of its force in x) for each contact.
+  void bind_record(nb::object result_type, nb::object status_ok, nb::str path, nb::slice qdd, nb::slice tau,
+                   nb::list forces) {
+    if (!buffers[2].is_valid()) throw std::logic_error("NativeTick: buffers not bound");
+    const npy_intp nx = tick->formulation->nx;
+    auto span = [nx](nb::handle slice) {
+      Py_ssize_t start, stop, step, length;
+      if (PySlice_GetIndicesEx(slice.ptr(), nx, &start, &stop, &step, &length) != 0) throw nb::python_error();
+      if (step != 1) throw std::invalid_argument("a read-out slice must have step 1");
+      return OkRecord::Span{start, length};
+    };
+    OkRecord r;
+    r.result_type = result_type;
+    r.status_ok = status_ok;
+    r.message = nb::str("");
+    r.path = path;
+    r.empty = nb::steal(PyTuple_New(0));
+    r.qdd = span(qdd);
+    r.tau = span(tau);
+    for (auto item : forces) {
+      auto pair = nb::cast<nb::tuple>(item);
+      if (nb::len(pair) != 2) throw std::invalid_argument("a force read-out is (contact name, slice)");
+      r.forces.emplace_back(nb::borrow<nb::str>(pair[0]), span(pair[1]));
+    }
+    const char* fields[8] = {"tau", "qdd", "forces", "status", "message", "iterations", "timings", "path"};
+    for (int i = 0; i < 8; ++i) r.fields[i] = nb::steal(PyUnicode_InternFromString(fields[i]));
+    const char* names[6] = {"update", "assembly", "solve", "inputs", "native_call", "total"};
+    for (int i = 0; i < 6; ++i) r.keys[i] = nb::steal(PyUnicode_InternFromString(names[i]));
+    r.x = nb::cast<Array>(buffers[2]).data();
+    r.nx = nx;
+    record = std::move(r);
+  }
+
+  /// ``run_fast``, and for an OK tick whose conditioning check is not due (see ``check_countdown``, one tick
+  /// counted off) its ControlResult (``record``); any other tick: its status code, nothing counted off (the
+  /// Python side makes its result and runs the check when it is due).  ``start``: compute's time.perf_counter().
+  nb::object run_record(nb::handle q, nb::handle v, double t, nb::handle measured, double start) {
+    const int code = run_fast(q, v, t, measured);
+    if (code != wbc::TICK_OK || near_singularity || check_countdown <= 1 || !record.bound()) return nb::int_(code);
+    --check_countdown;
+    return record.make(info_, start);
+  }
 
   int run(nb::handle q, nb::handle v, double t) {
     const Float64Buffer qb(q.ptr()), vb(v.ptr());
@@ -550,6 +683,8 @@ int pytick_traverse(PyObject* self, visitproc visit, void* arg) {
     for (const auto& v : r.views) Py_VISIT(v.view.ptr());
   }
   for (const auto& m : w.measured) Py_VISIT(m.force.view.ptr());
+  const OkRecord& r = t->record;
+  for (const nb::object* o : {&r.result_type, &r.status_ok, &r.message, &r.path}) Py_VISIT(o->ptr());
   Py_VISIT(w.constant_type.ptr());
   Py_VISIT(w.sampled_type.ptr());
   Py_VISIT(w.silence.ptr());
@@ -563,6 +698,7 @@ int pytick_clear(PyObject* self) {
   if (!nb::inst_ready(self)) return 0;
   PyTick* t = nb::inst_ptr<PyTick>(self);
   t->inputs = InputWriter();  // unbound: a later ``run`` raises instead of reading freed objects
+  t->record = OkRecord();    // unbound: run_record returns status codes only
   return 0;
 }
 
@@ -585,6 +721,7 @@ struct PySolver {
 }  // namespace
 
 NB_MODULE(_native, m) {
+  if (_import_array() < 0) throw nb::python_error();  // numpy's C API (OkRecord)
   m.doc() = "wbc's compiled tick: pinocchio pass, QP assembly, solve and read-out in one call (see wbc/native.py)";
 
   m.def("kinds", &wbc::Registry::kinds, "The Python class names of the pieces the native tick builds.");
@@ -613,9 +750,17 @@ NB_MODULE(_native, m) {
            "The sources of the per-tick inputs, read from the Python pieces by ``run`` (wbc/native.py).")
       .def("run", &PyTick::run_with_inputs, "q"_a, "v"_a, "t"_a, "measured"_a,
            "Write the inputs (bind_inputs) at time t (s) with the measured forces, then tick (see ``tick``).")
-      .def("run_fast", &PyTick::run_fast, "q"_a, "v"_a, "t"_a, "measured"_a,
+      .def("bind_record", &PyTick::bind_record, "result_type"_a, "status_ok"_a, "path"_a, "qdd"_a, "tau"_a,
+           "forces"_a, "What run_record makes an OK tick's ControlResult of (wbc/native.py, NativeQP).")
+      .def("run_record", &PyTick::run_record, "q"_a, "v"_a, "t"_a, "measured"_a, "start"_a,
            "``run`` when ``measured`` is a dict of C-contiguous float64 3-vectors of finite numbers, else status 6 "
-           "(nothing written or run): QPController.compute's fast lane.")
+           "(nothing written or run); for an OK tick whose conditioning check is not due, its ControlResult (one "
+           "tick counted off check_countdown; start: compute's time.perf_counter()), else the status code: "
+           "QPController.compute's fast lane.")
+      .def_rw("check_countdown", &PyTick::check_countdown,
+              "Good ticks until the next conditioning check (QPController.singularity_check).")
+      .def_rw("near_singularity", &PyTick::near_singularity,
+              "Whether the last conditioning check found rho below the tolerance (then every good tick checks).")
       .def("tick", &PyTick::run, "q"_a, "v"_a, "t"_a,
            "One tick at (q, v) and time t (s): returns the status code (0 ok, 1 invalid weight, 2 non-finite "
            "reference, 3 solver failed, 4 non-finite solution, 5 non-finite q or v or t: nothing run); x is "

@@ -83,11 +83,19 @@ void RobotState::update(const Eigen::Ref<const Eigen::VectorXd>& q_in, const Eig
   auto& data = I.data;
   q = q_in;
   v = v_in;
-  // the calls of wbc/state.py (the Eigen::VectorXd arguments resolve to the library's explicit
-  // instantiations, the ones pinocchio's Python bindings call), the frames' placements updated for the
-  // registered frames only
-  pin::forwardKinematics(model, data, q, v, I.zero);
-  pin::computeJointJacobians(model, data);  // at the placements forwardKinematics just computed
+  // the quantities of wbc/state.py's calls (the Eigen::VectorXd arguments resolve to the library's explicit
+  // instantiations, the ones pinocchio's Python bindings call), in one forward pass over the joints instead of
+  // two: nonLinearEffects's (h, and on the way each joint's placement in its parent liMi, its velocity v and
+  // its acceleration with gravity at q̈ = 0, a_gf), then what forwardKinematics(q, v, 0) would add, the
+  // placements oMi and the accelerations without gravity a = a_gf + oMi⁻¹·g (a_gf's recursion is linear in its
+  // root's acceleration, −g); the frames' placements updated for the registered frames only
+  h = pin::nonLinearEffects(model, data, q, v);
+  for (pin::JointIndex i = 1; i < static_cast<pin::JointIndex>(model.njoints); ++i) {
+    const pin::JointIndex parent = model.parents[i];
+    data.oMi[i] = parent > 0 ? data.oMi[parent] * data.liMi[i] : data.liMi[i];
+    data.a[i] = data.a_gf[i] + data.oMi[i].actInv(model.gravity);
+  }
+  pin::computeJointJacobians(model, data);  // at those placements
   for (size_t k = 0; k < I.frame_ids.size(); ++k) {
     const auto fid = I.frame_ids[k];
     pin::updateFramePlacement(model, data, fid);
@@ -105,7 +113,6 @@ void RobotState::update(const Eigen::Ref<const Eigen::VectorXd>& q_in, const Eig
   pin::crba(model, data, q, pin::Convention::LOCAL);
   M = data.M;
   M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
-  h = pin::nonLinearEffects(model, data, q, v);
   if (centroidal_on) {
     pin::computeCentroidalMapTimeVariation(model, data, q, v);
     centroidal_matrix = data.Ag;

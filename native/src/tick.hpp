@@ -30,7 +30,7 @@ enum TickStatus : int {
   TICK_SOLVER_FAILED = 3,        // the solver failed (after its cold retry): Python relaxes
   TICK_NONFINITE_SOLUTION = 4,   // the solver returned NaN/inf
   TICK_NONFINITE_STATE = 5,      // q or v holds a NaN or an inf (nothing run, q_last untouched)
-  TICK_UNUSUAL_MEASUREMENT = 6,  // (the binding's run_fast only) the measured forces are not a dict of C-contiguous
+  TICK_UNUSUAL_MEASUREMENT = 6,  // (the binding's run_record only) the measured forces are not a dict of C-contiguous
                                  // float64 3-vectors of finite numbers: nothing written or run
 };
 
