@@ -492,6 +492,17 @@ def test_state_checks_made_by_the_tick_match_the_python_ones(panda):
         x[i] = value
         return x
 
+    def unaligned(x):  # float64 at an odd address: neither read in place nor exported as a buffer by numpy
+        out = np.frombuffer(bytearray(8 * x.size + 1), dtype=np.float64, offset=1, count=x.size)
+        out[:] = x
+        assert not out.flags.aligned
+        return out
+
+    def read_only(x):
+        x = x.copy()
+        x.flags.writeable = False
+        return x
+
     good = {"c": np.array([0.1, 0.2, 10.0])}
     cases = [
         (q1, v0, 0.0, good),                        # a good tick at q1 ...
@@ -512,6 +523,11 @@ def test_state_checks_made_by_the_tick_match_the_python_ones(panda):
         (q1[:-1], v0, 0.013, good),                  # wrong size
         (q1, v0, np.float64(0.014), good),
         (q1, v0, 0, good),
+        (unaligned(q1), unaligned(v0 + 0.1), 0.015, good),              # unaligned float64
+        (q1.astype(">f8"), (v0 + 0.2).astype(">f8"), 0.016, good),    # the other byte order
+        (read_only(q1), read_only(v0), 0.017, {"c": read_only(good["c"])}),
+        (q1, v0, 0.018, {"c": unaligned(good["c"] + 1.0)}),
+        (q1, v0, 0.019, {"c": (good["c"] + 2.0).astype(">f8")}),
     ]
     for k, (q, v, t, m) in enumerate(cases):
         a, b = py.compute(q, v, t, m), nat.compute(q, v, t, m)

@@ -281,9 +281,11 @@ class QPController(Controller):
         return result
 
     def _usual_state(self, q, v) -> bool:
-        """q and v contiguous float64 arrays of sizes nq and nv: what the compiled tick's calls take as they are."""
+        """q and v contiguous, aligned float64 arrays of sizes nq and nv: what the compiled tick's calls take as
+        they are."""
         return (type(q) is np.ndarray and type(v) is np.ndarray and q.dtype is _FLOAT64 and v.dtype is _FLOAT64
-                and (q.shape, v.shape) == self._state_shapes and q.flags.c_contiguous and v.flags.c_contiguous)
+                and (q.shape, v.shape) == self._state_shapes and q.flags.c_contiguous and v.flags.c_contiguous
+                and q.flags.aligned and v.flags.aligned)
 
     def _native_ok(self, q: np.ndarray, v: np.ndarray, start: float) -> ControlResult:
         """The result of an OK tick of the fast lane whose conditioning check is due (the call started at
@@ -349,8 +351,8 @@ class QPController(Controller):
         on the same rows (``wbc.native``'s ``export``)."""
         n = self._native
         clean, status, message = self.clean_measurements(measured)
-        if not (q.flags.c_contiguous and v.flags.c_contiguous):
-            q, v = np.ascontiguousarray(q), np.ascontiguousarray(v)
+        if not (q.flags.c_contiguous and v.flags.c_contiguous and q.flags.aligned and v.flags.aligned):
+            q, v = np.require(q, requirements="CA"), np.require(v, requirements="CA")
         code = n.tick(q, v, t, clean)
         if code == native.NONFINITE_STATE:  # not reached: Controller._checked let only a finite state through
             return self.safe_result(q, v, Status.NONFINITE_STATE, "q or v holds NaN or inf")

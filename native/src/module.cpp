@@ -14,7 +14,7 @@
 
 #include "tick.hpp"
 
-// numpy's C API (only the record of an OK tick uses it: OkRecord)
+// numpy's C API (an OK tick's record, OkRecord, and the in-place reads of numpy arrays, Float64Buffer)
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 
@@ -25,12 +25,26 @@ namespace {
 
 using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
 
-/// The buffer ``obj`` exports when it is C-contiguous float64 (``ok``; else none, and no Python error set),
-/// released at the end of the scope: the per-tick reads of arrays (q, v, references, measured forces) go through
-/// this instead of nanobind's ndarray caster, which costs more per call.
+/// The data of ``obj`` when it is C-contiguous float64 (``ok``; else none, and no Python error set): a numpy
+/// array that is also aligned and in the machine's byte order is read in place (what its buffer would
+/// give), anything else through the buffer it exports, released at the end of the scope.  The per-tick reads
+/// of arrays (q, v, references, measured forces) go through this instead of nanobind's ndarray caster, which
+/// costs more per call.  ``obj`` must outlive this object (the caller's reference).
 class Float64Buffer {
  public:
   explicit Float64Buffer(PyObject* obj) {
+    if (PyArray_Check(obj)) {
+      auto* a = reinterpret_cast<PyArrayObject*>(obj);
+      if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_IS_C_CONTIGUOUS(a) && PyArray_ISALIGNED(a) &&
+          PyArray_ISNOTSWAPPED(a)) {
+        ok = true;
+        data_ = PyArray_DATA(a);
+        ndim_ = PyArray_NDIM(a);
+        static_assert(sizeof(npy_intp) == sizeof(Py_ssize_t), "numpy's dimensions are Py_ssize_t");
+        shape_ = reinterpret_cast<const Py_ssize_t*>(PyArray_DIMS(a));
+        return;
+      }
+    }
     if (!PyObject_CheckBuffer(obj)) return;
     if (PyObject_GetBuffer(obj, &b_, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
       PyErr_Clear();
@@ -38,6 +52,9 @@ class Float64Buffer {
     }
     held_ = true;
     ok = b_.itemsize == 8 && b_.format && std::strcmp(b_.format, "d") == 0;
+    data_ = b_.buf;
+    ndim_ = b_.ndim;
+    shape_ = b_.shape;
   }
   ~Float64Buffer() {
     if (held_) PyBuffer_Release(&b_);
@@ -47,27 +64,30 @@ class Float64Buffer {
 
   /// ok and of exactly this shape
   bool has_shape(const std::vector<Py_ssize_t>& shape) const {
-    if (!ok || b_.ndim != static_cast<int>(shape.size())) return false;
-    for (int i = 0; i < b_.ndim; ++i)
-      if (b_.shape[i] != shape[static_cast<size_t>(i)]) return false;
+    if (!ok || ndim_ != static_cast<int>(shape.size())) return false;
+    for (int i = 0; i < ndim_; ++i)
+      if (shape_[i] != shape[static_cast<size_t>(i)]) return false;
     return true;
   }
-  bool is_vector(Py_ssize_t n) const { return ok && b_.ndim == 1 && b_.shape[0] == n; }
+  bool is_vector(Py_ssize_t n) const { return ok && ndim_ == 1 && shape_[0] == n; }
   /// ok, with rows of this shape: (rows(), *shape)
   bool has_rows_of(const std::vector<Py_ssize_t>& shape) const {
-    if (!ok || b_.ndim != static_cast<int>(shape.size()) + 1) return false;
+    if (!ok || ndim_ != static_cast<int>(shape.size()) + 1) return false;
     for (size_t i = 0; i < shape.size(); ++i)
-      if (b_.shape[i + 1] != shape[i]) return false;
+      if (shape_[i + 1] != shape[i]) return false;
     return true;
   }
-  Py_ssize_t rows() const { return b_.shape[0]; }
-  const double* data() const { return static_cast<const double*>(b_.buf); }
+  Py_ssize_t rows() const { return shape_[0]; }
+  const double* data() const { return static_cast<const double*>(data_); }
 
   bool ok = false;
 
  private:
   Py_buffer b_{};
   bool held_ = false;
+  void* data_ = nullptr;
+  int ndim_ = 0;
+  const Py_ssize_t* shape_ = nullptr;
 };
 
 /// q or v of a tick: a C-contiguous float64 vector of n entries (TypeError otherwise, ValueError on its size).
