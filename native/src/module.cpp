@@ -461,7 +461,8 @@ struct OkRecord {
   }
 
   /// The record of the tick whose timings are in ``info`` (TickInfo); ``start``: the ``time.perf_counter()``
-  /// at which compute began (its ``native_call`` and ``total`` times count from it).
+  /// at which compute began (its ``total`` time counts from it to the record made, ``native_call`` is that
+  /// without the inputs').
   nb::object make(const double* info, double start) const {
     npy_intp n = nx;
     nb::object fresh = nb::steal(PyArray_SimpleNew(1, &n, NPY_DOUBLE));
@@ -469,11 +470,12 @@ struct OkRecord {
     std::memcpy(PyArray_DATA(reinterpret_cast<PyArrayObject*>(fresh.ptr())), x, static_cast<size_t>(nx) * sizeof(double));
     nb::dict by_contact;
     for (const auto& [name, span] : forces) by_contact[name] = view(fresh, span);
-    const double inputs = info[wbc::INFO_INPUTS];
-    const double seconds[6] = {info[wbc::INFO_UPDATE], info[wbc::INFO_ASSEMBLY], info[wbc::INFO_SOLVE], inputs,
-                               perf_counter() - start - inputs, 0.0};
+    const double seconds[4] = {info[wbc::INFO_UPDATE], info[wbc::INFO_ASSEMBLY], info[wbc::INFO_SOLVE],
+                               info[wbc::INFO_INPUTS]};
     nb::dict timings;
-    for (int i = 0; i < 6; ++i) set_item(timings, keys[i], seconds[i]);
+    for (int i = 0; i < 4; ++i) set_item(timings, keys[i], seconds[i]);
+    set_item(timings, keys[4], 0.0);  // native_call and total: when the record is made, below
+    set_item(timings, keys[5], 0.0);
     const nb::object values[8] = {view(fresh, tau), view(fresh, qdd), by_contact, status_ok, message,
                                   nb::int_(static_cast<long>(info[wbc::INFO_ITERATIONS])), timings, path};
     nb::object out = nb::steal(PyBaseObject_Type.tp_new(reinterpret_cast<PyTypeObject*>(result_type.ptr()),
@@ -481,7 +483,9 @@ struct OkRecord {
     if (!out.is_valid()) throw nb::python_error();
     for (int i = 0; i < 8; ++i)
       if (PyObject_SetAttr(out.ptr(), fields[i].ptr(), values[i].ptr()) != 0) throw nb::python_error();
-    set_item(timings, keys[5], perf_counter() - start);
+    const double total = perf_counter() - start;
+    set_item(timings, keys[4], total - seconds[3]);
+    set_item(timings, keys[5], total);
     return out;
   }
 };
@@ -789,6 +793,9 @@ NB_MODULE(_native, m) {
         return t.tick->conditioning(weight_ratio, structural_rank);
       }, "weight_ratio"_a, "structural_rank"_a,
            "rho = sigma_min / sigma_max of the last tick's primary rows (QPController.conditioning's ratio).")
+      .def_prop_ro("conditioning_method", [](const PyTick& t) { return t.tick->conditioning_method(); },
+                   "How the last conditioning ratio was decided: 0 no rows, 1 Gram matrix, 2 Gram matrix with the "
+                   "last SVD's structural zeros, 3 SVD (native/src/tick.hpp).")
       .def("reset", [](PyTick& t) { t.tick->reset(); }, "Cold solver start and integrators at zero.")
       .def_prop_ro("timings", [](const PyTick& t) {
         auto a = t.tick->timings();
