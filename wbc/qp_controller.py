@@ -252,11 +252,12 @@ class QPController(Controller):
         conditioning check is due, which ``_native_ok`` then runs; the Python checks are made in C++.
         Anything else — an input the call refuses, a tick that is not OK — is handed on to the usual way from
         where the tick stopped, so that each reference is read at most once per tick."""
-        if not self._fast_lane:
+        run = self._run  # the fast lane's call, None off it
+        if run is None:
             return Controller.compute(self, q, v, t, measured_forces)
         start = _clock()
         try:  # refuses q, v that are not contiguous float64 (TypeError)
-            out = self._run(q, v, t, _NO_MEASUREMENTS if measured_forces is None else measured_forces, start)
+            out = run(q, v, t, _NO_MEASUREMENTS if measured_forces is None else measured_forces, start)
         except Exception as exc:  # nothing was solved
             if not (self._usual_state(q, v) and isinstance(t, (float, int))):
                 return Controller.compute(self, q, v, t, measured_forces)  # the usual checks say what is wrong
