@@ -660,9 +660,11 @@ def test_native_conditioning_ratio_is_the_python_one(panda, eliminate, rng):
 def test_native_conditioning_with_rows_dependent_by_design(panda, rng):
     """A contact and a frame task on the same tool point (three rows the same by design, structural zeros the
     Gram matrix cannot tell from a lost direction): the compiled tick's ratio is still
-    ``QPController.conditioning``'s on 45 checks, random states and five nearly stretched out (with a pose task
-    ρ down to 1e-6), the Gram matrix deciding with the SVD's three structural zeros, the SVD wherever ρ < 1e-3; and on the
-    free arm (the Gram matrix settles it alone) too."""
+    ``QPController.conditioning``'s on 45 checks (random states and five nearly stretched out, with a pose task
+    ρ down to 1e-6), and the SVD decides every one of them; then on the pose task's rows at the exactly
+    stretched-out pose (its zero σ is read as structural by either path) followed by 1e-6 and 1e-7 rad from it
+    (ρ below 1e-6: no zero counted at the singularity may hide it); and on the free arm, where the Gram matrix
+    settles every check away from the singularity."""
     def dependent():  # the posture's weight is below primary_weight_ratio: B is the six rows of rank three
         c = contacts_of(panda)["pyramid4"]()
         return regularised([FramePositionTask(panda.tool_frame, panda_pose(panda).translation, weight=1.0),
@@ -676,28 +678,30 @@ def test_native_conditioning_with_rows_dependent_by_design(panda, rng):
         return regularised([FramePositionTask(panda.tool_frame, panda_pose(panda).translation, weight=1.0),
                             PostureTask(panda.q0, weight=0.5)])
 
-    def near_stretched(eps):  # the arm nearly straight: a direction of the position rows nearly lost
+    def near_stretched(eps):  # the arm nearly straight: a direction of the pose rows nearly lost
         q = np.full(panda.nq, eps)
         q[3] = -eps
         return q, np.zeros(panda.nv)
 
     states = [random_state(panda, rng) for _ in range(40)]
     states[20:20] = [near_stretched(eps) for eps in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)]  # ρ from about 1e-2 down
+    states += [near_stretched(eps) for eps in (0.0, 0.0, 1e-6, 1e-7, 1e-5)]
+    ratios_of = {}
     for make in (dependent, dependent_pose, free):
         _, nat = pair(panda, make, True)
-        methods, ratios = [], []
+        methods, ratios = [], ratios_of.setdefault(make.__name__, [])
         for k, (q, v) in enumerate(states):
             nat.compute(q, v, 0.001 * k)
             ratio = nat._native.conditioning(nat.primary_weight_ratio, nat.STRUCTURAL_RANK)
             assert ratio == pytest.approx(nat.conditioning().ratio, rel=1e-9, abs=1e-12), (make.__name__, k)
             methods.append(nat._native._tick.conditioning_method)
             ratios.append(ratio)
-        if make is not free:  # the Gram matrix with the SVD's structural zeros (3, 1), the SVD near the singularity
-            assert methods.count(2) >= 35, methods  # (the first SVD ran in the tick's own check)
-            assert all(methods[k] == 3 for k, r in enumerate(ratios) if r < 1e-3), (methods, ratios)
-            assert make is dependent or min(ratios) < 1e-4
+        if make is free:
+            assert set(methods[:20] + methods[25:45]) == {1}, methods
         else:
-            assert set(methods[:20] + methods[25:]) == {1}, methods
+            assert set(methods) == {2}, methods
+    pose = ratios_of["dependent_pose"]  # 1e-6 and 1e-7 rad from the singularity, then 1e-5
+    assert max(pose[-3:-1]) < 1e-6 < pose[-1] < 1e-4, pose[-5:]
 
 
 def test_reference_values_of_every_form_are_written_as_numpy_would(panda, rng):

@@ -794,8 +794,8 @@ NB_MODULE(_native, m) {
       }, "weight_ratio"_a, "structural_rank"_a,
            "rho = sigma_min / sigma_max of the last tick's primary rows (QPController.conditioning's ratio).")
       .def_prop_ro("conditioning_method", [](const PyTick& t) { return t.tick->conditioning_method(); },
-                   "How the last conditioning ratio was decided: 0 no rows, 1 Gram matrix, 2 Gram matrix with the "
-                   "last SVD's structural zeros, 3 SVD (native/src/tick.hpp).")
+                   "How the last conditioning ratio was decided: 0 not at all (no rows), 1 the Gram matrix, 2 the "
+                   "SVD (native/src/tick.hpp).")
       .def("reset", [](PyTick& t) { t.tick->reset(); }, "Cold solver start and integrators at zero.")
       .def_prop_ro("timings", [](const PyTick& t) {
         auto a = t.tick->timings();

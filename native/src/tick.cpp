@@ -13,7 +13,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr double GRAM_TRUSTED = 1e-6;  // the smallest ρ² that conditioning takes from the Gram matrix
 constexpr int GRAM_RETRY = 16;  // checks straight to the SVD after the Gram matrix did not settle one
-constexpr double GRAM_NEGLIGIBLE = 1e-12;  // an eigenvalue at most this times λ_max: a structural zero's rounding
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 template <class Factory>
@@ -167,30 +166,15 @@ double NativeTick::conditioning(double weight_ratio, double structural_rank) con
     const double trusted = std::max(GRAM_TRUSTED, 4.0 * structural_rank * structural_rank);
     conditioning_method_ = 1;
     if (l_min >= trusted * l_max) return std::sqrt(l_min / l_max);
-    const int d = structural_zeros_;  // the same rows as an SVD that found d structural zeros (file comment)
-    if (d > 0 && d < lambda.size() && blocks == dependent_blocks_ && lambda[d - 1] <= GRAM_NEGLIGIBLE * l_max &&
-        lambda[d] >= trusted * l_max) {
-      conditioning_method_ = 2;
-      return std::sqrt(lambda[d] / l_max);
-    }
     gram_skips_ = GRAM_RETRY;  // not settled: dependent rows, which usually stay so
   }
-  conditioning_method_ = 3;
+  conditioning_method_ = 2;
   const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(B).singularValues();  // descending
   if (!(sv.size() > 0) || sv[0] <= 0.0) return 1.0;
   Eigen::Index i = 0;
   for (Eigen::Index k = 0; k < sv.size(); ++k)
     if (sv[k] > structural_rank * sv[0]) i = k;
-  const double ratio = sv[i] / sv[0];
-  const int zeros = static_cast<int>(sv.size() - 1 - i);
-  if (zeros > 0 && ratio * ratio >= std::max(GRAM_TRUSTED, 4.0 * structural_rank * structural_rank)) {
-    dependent_blocks_ = blocks;  // the Gram matrix can settle the next checks of these rows
-    structural_zeros_ = zeros;
-    gram_skips_ = 0;
-  } else {
-    structural_zeros_ = 0;
-  }
-  return ratio;
+  return sv[i] / sv[0];
 }
 
 }  // namespace wbc

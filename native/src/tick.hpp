@@ -63,16 +63,13 @@ class NativeTick {
   /// weight > 0, at least ``weight_ratio`` times the largest task weight and a q̈ block that is not zero;
   /// singular values at or below ``structural_rank`` σ_max left out; 1 when there are no such rows or
   /// σ_max = 0.  Dimensionless.  From the eigenvalues of the rows' Gram matrix when they settle it (no σ below
-  /// 1e-3 σ_max), else from an SVD.  Rows dependent by design (a contact and a task on the same point) have
-  /// structural zeros the Gram matrix cannot tell from a lost direction: once an SVD of the same rows has found
-  /// d of them and settled the ratio, the Gram matrix settles it again when it has exactly d negligible
-  /// eigenvalues (≤ 1e-12 λ_max) and the next one ≥ 1e-6 λ_max (a direction being lost would add one more);
-  /// otherwise the SVD decides, and the checks after an unsettled Gram matrix go straight to the SVD for
-  /// ``GRAM_RETRY`` checks.  ``conditioning_method`` says which decided the last check.
+  /// 1e-3 σ_max), else from an SVD; a task set whose rows are dependent by design (where the Gram matrix never
+  /// settles it: its structural zeros and a direction nearly lost look the same to it) goes straight to the
+  /// SVD, trying the Gram matrix again every ``GRAM_RETRY`` checks.  ``conditioning_method`` says which decided.
   double conditioning(double weight_ratio, double structural_rank) const;
 
-  /// How the last ``conditioning`` was decided: 0 none yet (or no rows), 1 the Gram matrix, 2 the Gram matrix
-  /// with the structural zeros of the last SVD, 3 the SVD.
+  /// How the last ``conditioning`` was decided: 0 not at all (no rows, or σ_max = 0 in the Gram matrix),
+  /// 1 the Gram matrix, 2 the SVD.
   int conditioning_method() const { return conditioning_method_; }
 
   void reset();
@@ -101,8 +98,6 @@ class NativeTick {
   SolveResult result_;
   std::array<double, 3> timings_{0.0, 0.0, 0.0};
   mutable int gram_skips_ = 0;  // checks left that go straight to the SVD (conditioning)
-  mutable std::vector<std::pair<int, int>> dependent_blocks_;  // the rows of the last SVD that found structural
-  mutable int structural_zeros_ = 0;                           // zeros, and how many (0: none known)
   mutable int conditioning_method_ = 0;
 };
 
