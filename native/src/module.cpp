@@ -415,10 +415,10 @@ double perf_counter() {
 
 /// The ``wbc.ControlResult`` of an OK tick made here (``run_record``, QPController.compute's fast lane): what
 /// ``QPController._native_ok`` makes in Python, the same fields, from a fresh copy of x (``tau``, ``qdd`` and
-/// each contact's force are views of it, as on the Python path).  Made with numpy's C API and without running
-/// the dataclass's ``__init__`` (it only stores its eight fields: the object is ``object.__new__`` with the
-/// fields set as attributes), each of which costs several times more from here; tests/test_native.py holds the
-/// record equal, field by field, to the one the Python path makes.
+/// each contact's force are views of it, as on the Python path).  Made with numpy's C API instead of numpy's
+/// slicing, and without running the dataclass's Python ``__init__``, which only stores its eight fields (the
+/// object is ``object.__new__`` with the fields set as attributes): several times cheaper from here.
+/// tests/test_native.py holds the record equal, field by field, to the one the Python path makes.
 struct OkRecord {
   struct Span {  // x[start:start + size]
     npy_intp start = 0, size = 0;
@@ -467,7 +467,8 @@ struct OkRecord {
     npy_intp n = nx;
     nb::object fresh = nb::steal(PyArray_SimpleNew(1, &n, NPY_DOUBLE));
     if (!fresh.is_valid()) throw nb::python_error();
-    std::memcpy(PyArray_DATA(reinterpret_cast<PyArrayObject*>(fresh.ptr())), x, static_cast<size_t>(nx) * sizeof(double));
+    std::memcpy(PyArray_DATA(reinterpret_cast<PyArrayObject*>(fresh.ptr())), x,
+                static_cast<size_t>(nx) * sizeof(double));
     nb::dict by_contact;
     for (const auto& [name, span] : forces) by_contact[name] = view(fresh, span);
     const double seconds[4] = {info[wbc::INFO_UPDATE], info[wbc::INFO_ASSEMBLY], info[wbc::INFO_SOLVE],
@@ -578,9 +579,10 @@ struct PyTick {
     return tick_at(q_data, v_data, t);
   }
 
-  /// ``run_with_inputs`` for the fast lane of QPController.compute (``run_record``): ``measured`` must be a dict whose values are
-  /// all C-contiguous float64 arrays of three finite numbers (what the Python path's clean_measurements keeps as
-  /// they are), else TICK_UNUSUAL_MEASUREMENT is returned before anything is written or run.
+  /// ``run_with_inputs`` for the fast lane of QPController.compute (``run_record``): ``measured`` must be a dict
+  /// whose values are all C-contiguous float64 arrays of three finite numbers (what the Python path's
+  /// clean_measurements keeps as they are), else TICK_UNUSUAL_MEASUREMENT is returned before anything is
+  /// written or run.
   int run_fast(nb::handle q, nb::handle v, double t, nb::handle measured) {
     if (!PyDict_CheckExact(measured.ptr())) return wbc::TICK_UNUSUAL_MEASUREMENT;
     PyObject *key, *value;
