@@ -48,7 +48,6 @@ from wbc.state import has_free_flyer
 _FLOAT64 = np.dtype(np.float64)
 _CHECKED_STATUSES = (Status.OK, Status.NONFINITE_MEASUREMENT)  # a good tick's, before the conditioning check
 _NO_MEASUREMENTS: dict = {}  # what compute's fast lane hands the tick (never written to)
-_NATIVE_OK = native.OK  # a good tick's status code (read once per tick in compute's fast lane)
 _clock = time.perf_counter  # seconds (one attribute lookup less per reading in the fast lane)
 
 
@@ -249,7 +248,7 @@ class QPController(Controller):
         checks the measured forces (a dict of finite float64 3-vectors), writes the inputs (numpy's floating-point
         errors silenced while any Python code of theirs runs: a reference's call, a conversion), checks q, v and
         t, runs the tick, and makes an OK tick's ControlResult (the fields ``_result`` gives it) unless its
-        conditioning check is due, which ``_native_ok`` then runs; the Python checks are made in C++.
+        conditioning check is due, which ``_native_outcome`` then runs; the Python checks are made in C++.
         Anything else — an input the call refuses, a tick that is not OK — is handed on to the usual way from
         where the tick stopped, so that each reference is read at most once per tick."""
         run = self._run  # the fast lane's call, None off it
@@ -267,9 +266,7 @@ class QPController(Controller):
                 self._last_finite_q = self._native.q_last
                 self.last_x = out.qdd.base  # the fresh x whose views the record holds
                 return out
-            code = out  # a status code
-            if code == _NATIVE_OK:  # the conditioning check is due
-                return self._native_ok(q, v, start)
+            code = out  # a status code: an OK tick whose conditioning check is due, or any other
             if code == native.UNUSUAL_MEASUREMENT:  # nothing written or run: the usual checks say what it is
                 return Controller.compute(self, q, v, t, measured_forces)
             if code == native.NONFINITE_STATE:  # the tick ran nothing past its inputs: the usual checks say which
@@ -287,23 +284,6 @@ class QPController(Controller):
         return (type(q) is np.ndarray and type(v) is np.ndarray and q.dtype is _FLOAT64 and v.dtype is _FLOAT64
                 and (q.shape, v.shape) == self._state_shapes and q.flags.c_contiguous and v.flags.c_contiguous
                 and q.flags.aligned and v.flags.aligned)
-
-    def _native_ok(self, q: np.ndarray, v: np.ndarray, start: float) -> ControlResult:
-        """The result of an OK tick of the fast lane whose conditioning check is due (the call started at
-        ``start``, ``time.perf_counter``), with its ``total`` time."""
-        n = self._native
-        self._last_finite_q = n.q_last
-        x = n.x.copy()
-        self.last_x = x
-        update, assembly, solve, iterations, inputs = n.info.tolist()
-        timings = {"update": update, "assembly": assembly, "solve": solve, "inputs": inputs,
-                   "native_call": _clock() - start - inputs, "total": 0.0}
-        try:
-            result = self._result(x, Status.OK, "", int(iterations), timings)
-        except Exception as exc:  # the conditioning check in Python (near a singularity) failed
-            result = self.safe_result(q, v, Status.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
-        result.timings["total"] = _clock() - start
-        return result
 
     def _raised_while_writing_inputs(self, q: np.ndarray, v: np.ndarray, t, exc: Exception) -> ControlResult:
         """A reference raised in the fast lane's call: what ``_checked`` makes of it (the state's own status when

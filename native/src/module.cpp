@@ -414,7 +414,7 @@ double perf_counter() {
 }
 
 /// The ``wbc.ControlResult`` of an OK tick made here (``run_record``, QPController.compute's fast lane): what
-/// ``QPController._native_ok`` makes in Python, the same fields, from a fresh copy of x (``tau``, ``qdd`` and
+/// ``QPController._result`` makes in Python, the same fields, from a fresh copy of x (``tau``, ``qdd`` and
 /// each contact's force are views of it, as on the Python path).  Made with numpy's C API instead of numpy's
 /// slicing, and without running the dataclass's Python ``__init__``, which only stores its eight fields (the
 /// object is ``object.__new__`` with the fields set as attributes): several times cheaper from here.
@@ -573,9 +573,9 @@ struct PyTick {
     const Float64Buffer qb(q.ptr()), vb(v.ptr());  // refused before any input is read
     const double* q_data = state_vector(qb, tick->state->nq, "q");
     const double* v_data = state_vector(vb, tick->state->nv, "v");
-    const auto start = std::chrono::steady_clock::now();
+    const double start = perf_counter();
     inputs.write(t, measured);
-    info_[wbc::INFO_INPUTS] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    info_[wbc::INFO_INPUTS] = perf_counter() - start;
     return tick_at(q_data, v_data, t);
   }
 
