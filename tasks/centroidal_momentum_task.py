@@ -88,6 +88,10 @@ class CentroidalMomentumTask(Task):
         e, dh_ref = self.errors(state, t)
         return dh_ref + self.kd * e
 
+    def motion_jacobian(self, state: RobotState) -> np.ndarray:
+        """The selected rows of the centroidal momentum matrix A_g."""
+        return state.centroidal_matrix[self.rows]
+
     def fill(self, state: RobotState, tick: TickContext, A: np.ndarray, b: np.ndarray) -> None:
-        A[:, : self._nv] = state.centroidal_matrix[self.rows]
+        A[:, : self._nv] = self.motion_jacobian(state)
         b[:] = (self.momentum_rate_command(state, tick.t) - state.centroidal_drift)[self.rows]

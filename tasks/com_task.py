@@ -69,6 +69,10 @@ class CoMTask(Task):
         e, de, a = self.errors(state, t) if errors is None else errors
         return a + self.kd * de + self.kp * e
 
+    def motion_jacobian(self, state: RobotState) -> np.ndarray:
+        """The selected rows of the centre-of-mass Jacobian J_com (WORLD axes)."""
+        return state.com_jacobian[self.rows]
+
     def fill(self, state: RobotState, tick: TickContext, A: np.ndarray, b: np.ndarray) -> None:
-        A[:, : self._nv] = state.com_jacobian[self.rows]
+        A[:, : self._nv] = self.motion_jacobian(state)
         b[:] = (self.acceleration_command(state, tick.t) - state.com_drift)[self.rows]

@@ -43,6 +43,11 @@ class ContactForceTask(Task):
     def bind(self, layout: Layout, state: RobotState) -> None:
         self._slice = layout.force_slice(self.contact.name)
         self._eye = np.eye(self.dim)
+        self._nv = layout.nv
+
+    def motion_jacobian(self, state: RobotState) -> np.ndarray:
+        """Zeros: the rows are on the contact's force only."""
+        return np.zeros((self.dim, self._nv))
 
     def reset(self) -> None:
         self.integral[:] = 0.0

@@ -96,7 +96,6 @@ class FrameTask(Task):
         self._nv = layout.nv
         self._world_axes = bool(np.array_equal(self.axes, np.eye(3)))  # then Rᵀ is skipped
         self._R6T = np.kron(np.eye(2), self.axes.T)  # blockdiag(Rᵀ, Rᵀ)
-        self._J6 = np.zeros((6, layout.nv))
         self._e6, self._de6, self._a6 = np.zeros(6), np.zeros(6), np.zeros(6)  # a half without reference stays 0
         self._cmd6, self._rhs6 = np.zeros(6), np.zeros(6)
 
@@ -138,17 +137,18 @@ class FrameTask(Task):
         cmd += self.kp * e
         return cmd
 
+    def motion_jacobian(self, state: RobotState) -> np.ndarray:
+        """The masked rows of blockdiag(Rᵀ, Rᵀ) J (R the task axes, J the frame's LOCAL_WORLD_ALIGNED Jacobian)."""
+        J = state.J[self._index]
+        return J[self.rows] if self._world_axes else (self._R6T @ J)[self.rows]
+
     def fill(self, state: RobotState, tick: TickContext, A: np.ndarray, b: np.ndarray) -> None:
         k = self._index
         # both halves of the 6-row Jacobian and of the drift in the task axes; keep the masked rows
+        A[:, : self._nv] = self.motion_jacobian(state)
+        drift = state.drift[k] if self._world_axes else self._R6T @ state.drift[k]
         rhs = self._rhs6
-        if self._world_axes:
-            A[:, : self._nv] = state.J[k][self.rows]
-            np.subtract(self.acceleration_command(state, tick.t), state.drift[k], out=rhs)
-        else:
-            np.matmul(self._R6T, state.J[k], out=self._J6)
-            A[:, : self._nv] = self._J6[self.rows]
-            np.subtract(self.acceleration_command(state, tick.t), self._R6T @ state.drift[k], out=rhs)
+        np.subtract(self.acceleration_command(state, tick.t), drift, out=rhs)
         b[:] = rhs[self.rows]
 
 

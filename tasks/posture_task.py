@@ -91,6 +91,12 @@ class PostureTask(Task):
         err = pin.difference(self.model, state.q, q_ref)[d]
         return np.asarray(a_ref)[d] + self.kd * (np.asarray(v_ref)[d] - state.v[d]) + self.kp * err
 
+    def motion_jacobian(self, state: RobotState) -> np.ndarray:
+        """The selection of the task's dofs: row i is 1 at dof ``dofs()[i]``, 0 elsewhere."""
+        S = np.zeros((self.dim, state.nv))
+        S[self._rows, self._dofs] = 1.0
+        return S
+
     def fill(self, state: RobotState, tick: TickContext, A: np.ndarray, b: np.ndarray) -> None:
-        A[self._rows, self._dofs] = 1.0
+        A[self._rows, self._dofs] = 1.0  # motion_jacobian's selection, written into the zeroed rows
         b[:] = self.acceleration_command(state, tick.t)

@@ -20,6 +20,11 @@ class _BlockRegularization(Task):
         self._slice = getattr(layout, self.block)
         self.dim = self._slice.stop - self._slice.start
         self._eye = np.eye(self.dim)
+        self._nv = layout.nv
+
+    def motion_jacobian(self, state: RobotState) -> np.ndarray:
+        """I on q̈ for the acceleration regularisation; zeros (no q̈ columns) for the torque and force ones."""
+        return np.eye(self._nv) if self.block == "qdd" else np.zeros((self.dim, self._nv))
 
     def fill(self, state: RobotState, tick: TickContext, A: np.ndarray, b: np.ndarray) -> None:
         s = self._slice

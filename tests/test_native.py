@@ -653,24 +653,23 @@ def test_native_conditioning_ratio_is_the_python_one(panda, eliminate, rng):
     for k, (q, v) in enumerate(states):
         nat.contacts[0].active = k % 3 != 2
         nat.compute(q, v, 0.001 * k, {"c": np.array([0.0, 0.0, 9.0])})
-        ratio = nat._native.conditioning(nat.primary_weight_ratio, nat.STRUCTURAL_RANK)
+        ratio = nat._native_ratio()
         assert ratio == pytest.approx(nat.conditioning().ratio, rel=1e-9, abs=1e-12), k
 
 
 def test_native_conditioning_with_rows_dependent_by_design(panda, rng):
-    """A contact and a frame task on the same tool point (three rows the same by design, structural zeros the
-    Gram matrix cannot tell from a lost direction): the compiled tick's ratio is still
-    ``QPController.conditioning``'s on 45 checks (random states and five nearly stretched out, with a pose task
-    ρ down to 1e-6), and the SVD decides every one of them; then on the pose task's rows at the exactly
-    stretched-out pose (its zero σ is read as structural by either path) followed by 1e-6 and 1e-7 rad from it
-    (ρ below 1e-6: no zero counted at the singularity may hide it); and on the free arm, where the Gram matrix
-    settles every check away from the singularity."""
+    """A contact and a frame task on the same tool point (three rows the same by design: structural zeros that
+    the rows' design rank leaves out, wbc/conditioning.py): the compiled tick's ratio is still
+    ``QPController.conditioning``'s on 50 checks (random states, five nearly stretched out, with a pose task ρ
+    down to 1e-6, then the exactly stretched-out pose and 1e-6, 1e-7 and 1e-5 rad from it), the Gram matrix
+    deciding exactly the checks with ρ ≥ 1e-3 and the SVD the others; at the exact singularity of the pose rows ρ
+    is 0 (their zero σ is a lost direction, not a structural zero); the same agreement on the free arm."""
     def dependent():  # the posture's weight is below primary_weight_ratio: B is the six rows of rank three
         c = contacts_of(panda)["pyramid4"]()
         return regularised([FramePositionTask(panda.tool_frame, panda_pose(panda).translation, weight=1.0),
                             PostureTask(panda.q0, weight=1e-3)], [c])
 
-    def dependent_pose():  # nine rows of rank six; near the stretched-out pose a seventh direction nearly lost
+    def dependent_pose():  # nine rows of rank six; near the stretched-out pose a sixth direction nearly lost
         c = contacts_of(panda)["pyramid4"]()
         return regularised([frame_tasks(panda)["pose"](), PostureTask(panda.q0, weight=1e-3)], [c])
 
@@ -689,19 +688,17 @@ def test_native_conditioning_with_rows_dependent_by_design(panda, rng):
     ratios_of = {}
     for make in (dependent, dependent_pose, free):
         _, nat = pair(panda, make, True)
-        methods, ratios = [], ratios_of.setdefault(make.__name__, [])
+        ratios = ratios_of.setdefault(make.__name__, [])
         for k, (q, v) in enumerate(states):
             nat.compute(q, v, 0.001 * k)
-            ratio = nat._native.conditioning(nat.primary_weight_ratio, nat.STRUCTURAL_RANK)
+            ratio = nat._native_ratio()
             assert ratio == pytest.approx(nat.conditioning().ratio, rel=1e-9, abs=1e-12), (make.__name__, k)
-            methods.append(nat._native._tick.conditioning_method)
+            assert nat._native._tick.conditioning_method == (1 if ratio >= 1e-3 else 2), (make.__name__, k, ratio)
             ratios.append(ratio)
-        if make is free:
-            assert set(methods[:20] + methods[25:45]) == {1}, methods
-        else:
-            assert set(methods) == {2}, methods
-    pose = ratios_of["dependent_pose"]  # 1e-6 and 1e-7 rad from the singularity, then 1e-5
-    assert max(pose[-3:-1]) < 1e-6 < pose[-1] < 1e-4, pose[-5:]
+        assert nat.conditioning().design_rank == {"dependent": 3, "dependent_pose": 6, "free": 7}[make.__name__]
+        assert sum(r >= 1e-3 for r in ratios) >= 40, ratios  # the random states: the Gram matrix settles them
+    pose = ratios_of["dependent_pose"]  # exactly stretched out (twice), 1e-6 and 1e-7 rad from it, then 1e-5
+    assert max(pose[-5:-3]) < 1e-12 and max(pose[-3:-1]) < 1e-6 < pose[-1] < 1e-4, pose[-5:]
 
 
 def test_reference_values_of_every_form_are_written_as_numpy_would(panda, rng):

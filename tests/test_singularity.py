@@ -15,7 +15,7 @@ import pinocchio as pin
 import pytest
 
 from scenarios import singularity
-from wbc import Status
+from wbc import QPController, Status, native
 from wbc.hybrid import make_controller
 from wbc.hybrid.scenario import Variant
 
@@ -55,6 +55,23 @@ def test_conditioning_is_the_task_jacobian_s(distance):
     if near:  # the lost direction is the force direction, x: mostly the contact's row
         assert "contact 'tool'" in cond.rows and "contact 'tool'" in res.message
         assert f"σ_min/σ_max = {cond.ratio:.3g}" in res.message and "missed by (‖A x − b‖): tool_motion" in res.message
+
+
+@pytest.mark.parametrize("path", ["python", "native"])
+def test_reported_at_the_exact_singularity(path):
+    """At the exactly stretched-out pose q = 0, σ_min(J) = 0: a zero that no threshold on the singular values of
+    one configuration tells from the structural zeros of the rows (the design rank does, wbc/conditioning.py;
+    the check said OK there before, with ρ = 0.147).  Now NEAR_SINGULARITY with ρ = 0 on either path, the lost
+    direction mostly the contact's."""
+    _, robot, qp, _ = stretched_qp(3e-4)
+    if path == "python":
+        qp = QPController(robot, qp.tasks, qp.contacts, qp.formulation.constraints, dt=qp.dt, path="python")
+    elif not native.AVAILABLE:
+        pytest.skip(f"no native tick: {native.UNAVAILABLE}")
+    res = qp.compute(np.zeros(3), np.zeros(3), 0.0)
+    cond = qp.conditioning()
+    assert qp.path == path and res.ok and res.status == Status.NEAR_SINGULARITY, res.message
+    assert cond.ratio < 1e-12 and "contact 'tool'" in cond.rows and "σ_min/σ_max = " in res.message
 
 
 def test_reported_within_the_check_period_and_every_tick_while_near():

@@ -65,6 +65,7 @@ from typing import Callable, Mapping
 import numpy as np
 import pinocchio as pin
 
+from wbc.conditioning import STRUCTURAL_RANK
 from wbc.controller import ControlResult, Status, restore_float_errors, silence_float_errors
 from wbc.formulation import QPFormulation
 from wbc.reference import ConstantReference, SampledReference
@@ -476,10 +477,19 @@ class NativeQP:
         self.call_time = time.perf_counter() - start
         return code
 
-    def conditioning(self, weight_ratio: float, structural_rank: float) -> float:
-        """ρ = σ_min/σ_max of the last tick's primary rows, computed in C++ exactly as
-        ``QPController.conditioning`` computes its ``ratio`` (dimensionless)."""
-        return self._tick.conditioning(weight_ratio, structural_rank)
+    def conditioning(self, weight_ratio: float) -> float:
+        """ρ = σ_r/σ_max of the last tick's primary rows, computed in C++ exactly as
+        ``QPController.conditioning`` computes its ``ratio`` (dimensionless; ``wbc.conditioning``); −1 when the
+        tick has not been given the design rank r of these rows (``set_design_rank``)."""
+        return self._tick.conditioning(weight_ratio, STRUCTURAL_RANK)
+
+    def primary_pieces(self, weight_ratio: float) -> tuple[int, ...]:
+        """The pieces whose rows are primary at the last tick, numbered as ``wbc.conditioning.primary_pieces``."""
+        return tuple(self._tick.primary_pieces(weight_ratio))
+
+    def set_design_rank(self, pieces: tuple[int, ...], rank: int | None) -> None:
+        """Give the tick the design rank of the rows of ``pieces`` (None: unknown, see ``wbc.conditioning``)."""
+        self._tick.set_design_rank(list(pieces), -1 if rank is None else int(rank))
 
     def timings(self) -> dict[str, float]:
         """Seconds of the last tick: 'update' (pinocchio), 'assembly', 'solve' and 'inputs' (reading the

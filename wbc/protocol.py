@@ -92,6 +92,14 @@ class Task(ABC):
     def fill(self, state: RobotState, tick: TickContext, A: np.ndarray, b: np.ndarray) -> None:
         """Write this task's rows: A (dim x nx, zeroed by the caller) and b (dim)."""
 
+    def motion_jacobian(self, state: RobotState) -> np.ndarray | None:
+        """The q̈ columns of this task's rows A at ``state`` (dim x nv, a new array), computed from ``state``
+        alone and changing nothing (``fill`` writes the same block): the conditioning check evaluates it at
+        configurations the robot is not in, to learn the rank the primary rows have by design
+        (``wbc.conditioning``).  None (the default) when the task does not say; the check then tells the
+        structural zeros of its rows' singular values from lost directions by size alone."""
+        return None
+
     def reset(self) -> None:
         """Forget internal state (integrators, and whatever the task captured of the run)."""
 
@@ -117,7 +125,9 @@ class Contact(ABC):
 
     @abstractmethod
     def motion_rows(self, state: RobotState, Jc: np.ndarray, rhs: np.ndarray) -> None:
-        """Write J_c (dim x nv) and the right-hand side a* − J̇_c v (dim) of the rows J_c q̈ = rhs."""
+        """Write J_c (dim x nv) and the right-hand side a* − J̇_c v (dim) of the rows J_c q̈ = rhs, from ``state``
+        alone and changing nothing else (the conditioning check also evaluates J_c at other configurations:
+        ``wbc.conditioning``)."""
 
     @abstractmethod
     def force_bounds(self, C: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:

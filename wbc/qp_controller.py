@@ -15,9 +15,9 @@ cause goes away.
 Near a singularity (``singularity_check``): every ``singularity_check_period`` ticks — and every tick while
 the last check found one — the controller measures how close its primary rows (the active contacts' J_c and
 the q̈ rows of the tasks whose weight is at least ``primary_weight_ratio`` of the largest) are to losing rank:
-ρ = σ_min / σ_max of their stack.  Below ``singularity_tolerance`` the tick's status is ``NEAR_SINGULARITY``
-(a good tick: the torque is the QP's own solution) and its message names the rows, ρ, and how far the
-primary tasks are missed.
+ρ = σ_r / σ_max of their stack, r the rank the rows have by design (``wbc.conditioning``).  Below
+``singularity_tolerance`` the tick's status is ``NEAR_SINGULARITY`` (a good tick: the torque is the QP's own
+solution) and its message names the rows, ρ, and how far the primary tasks are missed.
 
 Two implementations of the same tick (``path``): the Python formulation, and the compiled tick of
 ``wbc.native`` for the built-in vocabulary (same QP row for row, one call into C++ per tick).  On the native
@@ -31,13 +31,13 @@ C++, going through the Python ``conditioning`` only when ρ is below the toleran
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
 
 from wbc import native
+from wbc.conditioning import Conditioning, DesignRanks, primary_pieces, primary_rows, ratio_index
 from wbc.controller import ControlResult, Controller, Status, ignore_float_errors
 from wbc.formulation import QPFormulation
 from wbc.protocol import Constraint, Contact, Task, TickContext
@@ -61,28 +61,6 @@ class CheckClock:
 
     def __init__(self):
         self.check_countdown, self.near_singularity = 0, False
-
-
-@dataclass(frozen=True)
-class Conditioning:
-    """How close the QP's primary rows are to losing rank, at the last assembled tick (``QPController.conditioning``).
-
-    Attributes:
-        ratio: ρ = σ_min / σ_max of the stacked q̈ blocks of the primary rows (dimensionless; 1 when there is
-            none), the singular values at or below ``STRUCTURAL_RANK`` · σ_max left out: rows that are dependent
-            at every configuration (a rotation row of an arm whose joints cannot rotate its tool, the same row in
-            a contact and a task) are the task set's own design, not a singularity.
-        sigma_min, sigma_max: those singular values (units of the rows: m/rad for a tool's linear rows).
-        rows: the pieces ("contact 'tool'", "task 'tool_motion'") whose rows make up the nearly lost direction
-            (left singular vector components above 0.1 in magnitude).
-        direction: the joint-space direction (unit, nv) in which they lose rank (right singular vector).
-    """
-
-    ratio: float
-    sigma_min: float
-    sigma_max: float
-    rows: tuple[str, ...]
-    direction: np.ndarray
 
 
 class QPController(Controller):
@@ -113,7 +91,6 @@ class QPController(Controller):
     singularity_check_period: int = 10
     #: a task's rows are primary when its weight is at least this fraction of the largest task weight
     primary_weight_ratio: float = 1e-2
-    STRUCTURAL_RANK = 1e-9
 
     def __init__(self, robot, tasks: Sequence[Task], contacts: Sequence[Contact] = (),
                  constraints: Sequence[Constraint] = (), solver: str | QPSolver = "proxsuite", dt: float = 1e-3,
@@ -145,6 +122,7 @@ class QPController(Controller):
         L = self.formulation.layout  # where the result's pieces sit in x
         self._read_out = (L.qdd, L.tau, [(c.name, L.force_slice(c.name)) for c in self.formulation.contacts])
         self._check_clock = CheckClock() if self._native is None else self._native.check_clock  # singularity_check
+        self._design_ranks = DesignRanks(self.formulation)  # the primary rows' rank by design (conditioning)
         # the compiled path's own input checks (_checked) and conditioning ratio (singularity_check), unless a
         # subclass changes what they stand for
         cls = type(self)
@@ -402,45 +380,38 @@ class QPController(Controller):
 
     # ------------------------------------------------------------------ near a singularity
     def conditioning(self) -> Conditioning:
-        """ρ = σ_min/σ_max of the primary rows at the last assembled tick (see ``Conditioning``): the active
-        contacts' J_c and the q̈ blocks of the tasks whose weight is at least ``primary_weight_ratio`` of the
-        largest task weight (tasks without q̈ columns, such as force tasks and torque regularisation, add
-        nothing).  Near a kinematic singularity these rows lose rank together (docs/REFERENCES.md [28]: force
-        and motion can both be realised only away from it).  On the native path the last tick's rows are first
-        copied into the Python formulation.  One SVD of a (rows x nv) matrix."""
+        """ρ = σ_r/σ_max of the primary rows at the last assembled tick (see ``Conditioning`` and
+        ``wbc.conditioning``): the active contacts' J_c and the q̈ blocks of the tasks whose weight is at least
+        ``primary_weight_ratio`` of the largest task weight (tasks without q̈ columns, such as force tasks and
+        torque regularisation, add nothing), r the rank they have by design.  Near a kinematic singularity these
+        rows lose rank together (docs/REFERENCES.md [28]: force and motion can both be realised only away from
+        it).  On the native path the last tick's rows are first copied into the Python formulation.  One SVD of
+        a (rows x nv) matrix (and, the first time a set of rows is primary, the measure of its design rank)."""
         f = self.formulation
         if self._native is not None:
             self._native.export()
-        contact_rows, task_rows, owners = self._primary_rows()
-        if not owners:
+        pieces = primary_pieces(f, self.primary_weight_ratio)
+        if not pieces:
             return Conditioning(1.0, 0.0, 0.0, (), np.zeros(f.layout.nv))
-        B = np.concatenate([f.Jc[contact_rows], f.A_task[task_rows][:, f.layout.qdd]])
+        B, owners = primary_rows(f, pieces)
         U, sv, Vt = np.linalg.svd(B, full_matrices=False)
+        rank = self._design_ranks.rank(pieces)
         if sv[0] <= 0.0:
-            return Conditioning(1.0, 0.0, 0.0, (), np.zeros(f.layout.nv))
-        kept = np.flatnonzero(sv > self.STRUCTURAL_RANK * sv[0])
-        i = int(kept[-1])
+            return Conditioning(1.0, 0.0, 0.0, (), np.zeros(f.layout.nv), rank)
+        i = ratio_index(sv, rank)
         rows = tuple(dict.fromkeys(o for o, u in zip(owners, U[:, i]) if abs(u) > 0.1))
-        return Conditioning(float(sv[i] / sv[0]), float(sv[i]), float(sv[0]), rows, Vt[i].copy())
+        return Conditioning(float(sv[i] / sv[0]), float(sv[i]), float(sv[0]), rows, Vt[i].copy(), rank)
 
-    def _primary_rows(self) -> tuple[np.ndarray, np.ndarray, list[str]]:
-        """(rows of J_c, rows of A_task, the owner of each row) of the primary rows at the last assembled tick:
-        the active contacts, and the tasks with a weight of at least ``primary_weight_ratio`` of the largest and
-        a q̈ block that is not zero."""
-        f = self.formulation
-        contact_rows, task_rows, owners = [], [], []
-        for c, rows, _, _ in f._contact_views:
-            if c.active:
-                contact_rows += range(rows.start, rows.stop)
-                owners += [f"contact {c.name!r}"] * c.dim
-        w_max = max((t.weight for t in f.tasks), default=0.0)
-        qdd = f.layout.qdd
-        for t in f.tasks:
-            rows = f.task_rows[t.name]
-            if t.weight > 0 and t.weight >= self.primary_weight_ratio * w_max and np.any(f.A_task[rows, qdd]):
-                task_rows += range(rows.start, rows.stop)
-                owners += [f"task {t.name!r}"] * t.dim
-        return np.array(contact_rows, dtype=int), np.array(task_rows, dtype=int), owners
+    def _native_ratio(self) -> float:
+        """``conditioning().ratio`` computed by the compiled tick (the same rows and design rank, no copy into
+        Python); the design rank of a set of rows it has not been given yet is measured here first."""
+        nat = self._native
+        ratio = nat.conditioning(self.primary_weight_ratio)
+        if ratio < 0.0:  # the tick's sign that it has no design rank for its primary rows
+            pieces = nat.primary_pieces(self.primary_weight_ratio)
+            nat.set_design_rank(pieces, self._design_ranks.rank(pieces))
+            ratio = nat.conditioning(self.primary_weight_ratio)
+        return ratio
 
     def singularity_check(self, x: np.ndarray, status: Status, message: str) -> tuple[Status, str]:
         """The status and message of a good tick with solution x after the conditioning check:
@@ -452,8 +423,7 @@ class QPController(Controller):
         clock = self._check_clock
         clock.check_countdown = int(self.singularity_check_period)
         if self._native_conditioning:  # ρ in C++ (the same rows, the same ratio); the Python one to name the rows
-            ratio = self._native.conditioning(self.primary_weight_ratio, self.STRUCTURAL_RANK)
-            if ratio >= self.singularity_tolerance:
+            if self._native_ratio() >= self.singularity_tolerance:
                 clock.near_singularity = False
                 return status, message
         cond = self.conditioning()
@@ -461,7 +431,7 @@ class QPController(Controller):
         if not clock.near_singularity:
             return status, message
         f = self.formulation
-        _, _, owners = self._primary_rows()
+        owners = primary_rows(f, primary_pieces(f, self.primary_weight_ratio))[1]
         missed = [f"{t.name} {np.linalg.norm(f.A_task[f.task_rows[t.name]] @ x - f.b_task[f.task_rows[t.name]]):.3g}"
                   for t in f.tasks if f"task {t.name!r}" in owners]
         text = (f"near a singularity: the primary contact and task rows nearly lose rank (σ_min/σ_max = {cond.ratio:.3g} "

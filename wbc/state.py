@@ -60,6 +60,19 @@ class RobotState:
         self.placement.append(pin.SE3.Identity())
         return idx
 
+    def twin(self) -> "RobotState":
+        """A new state of the same model with the same frames registered in the same order (so that the indices
+        the tasks and contacts hold are valid in it too) and the same opt-in quantities: a place to evaluate
+        their rows at another configuration without touching this one (``wbc.conditioning``)."""
+        other = RobotState(self.model)
+        for name in self._frame_index:
+            other.register_frame(name)
+        if self._centroidal_on:
+            other.require_centroidal()
+        elif self._com_on:
+            other.require_com()
+        return other
+
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Recompute everything at (q, v).  q: configuration (nq), v: velocity (nv, tangent space)."""
         model, data = self.model, self.data

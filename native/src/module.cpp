@@ -794,9 +794,15 @@ NB_MODULE(_native, m) {
       .def("conditioning", [](const PyTick& t, double weight_ratio, double structural_rank) {
         return t.tick->conditioning(weight_ratio, structural_rank);
       }, "weight_ratio"_a, "structural_rank"_a,
-           "rho = sigma_min / sigma_max of the last tick's primary rows (QPController.conditioning's ratio).")
+           "rho = sigma_r / sigma_max of the last tick's primary rows, r their design rank "
+           "(QPController.conditioning's ratio; wbc/conditioning.py); -1 when no design rank was given for them.")
+      .def("primary_pieces", [](const PyTick& t, double weight_ratio) { return t.tick->primary_pieces(weight_ratio); },
+           "weight_ratio"_a, "The primary pieces of the last tick (contact i as i, task j as n_contacts + j).")
+      .def("set_design_rank", [](PyTick& t, const std::vector<int>& pieces, int rank) {
+        t.tick->set_design_rank(pieces, rank);
+      }, "pieces"_a, "rank"_a, "Keep the design rank (-1: unknown) of the rows of these primary pieces.")
       .def_prop_ro("conditioning_method", [](const PyTick& t) { return t.tick->conditioning_method(); },
-                   "How the last conditioning ratio was decided: 0 not at all (no rows), 1 the Gram matrix, 2 the "
+                   "How the last conditioning ratio was decided: 0 not at all (no rows, no design rank), 1 the Gram matrix, 2 the "
                    "SVD (native/src/tick.hpp).")
       .def("reset", [](PyTick& t) { t.tick->reset(); }, "Cold solver start and integrators at zero.")
       .def_prop_ro("timings", [](const PyTick& t) {

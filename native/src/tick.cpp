@@ -12,7 +12,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr double GRAM_TRUSTED = 1e-6;  // the smallest ρ² that conditioning takes from the Gram matrix
-constexpr int GRAM_RETRY = 16;  // checks straight to the SVD after the Gram matrix did not settle one
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 template <class Factory>
@@ -118,62 +117,71 @@ int NativeTick::tick(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Re
   return TICK_OK;
 }
 
-double NativeTick::conditioning(double weight_ratio, double structural_rank) const {
+std::vector<int> NativeTick::primary_pieces(double weight_ratio) const {
   const Formulation& f = *formulation;
-  const int nv = state->nv;
+  const int nv = state->nv, n_contacts = static_cast<int>(f.contacts.size());
   double w_max = 0.0;
   for (const auto& t : f.tasks) w_max = std::max(w_max, t->weight);
-  std::vector<std::pair<int, int>> blocks;  // (first row, rows): J_c blocks first, then A_task blocks
-  int rows = 0, n_contact_blocks = 0;
-  for (size_t i = 0; i < f.contacts.size(); ++i)
-    if (f.contacts[i]->active && f.contacts[i]->dim > 0) {
-      blocks.emplace_back(f.contact_row[i], f.contacts[i]->dim);
-      rows += f.contacts[i]->dim;
-      ++n_contact_blocks;
-    }
-  for (size_t i = 0; i < f.tasks.size(); ++i) {
-    const Task& t = *f.tasks[i];
+  std::vector<int> pieces;
+  for (int i = 0; i < n_contacts; ++i)
+    if (f.contacts[i]->active && f.contacts[i]->dim > 0) pieces.push_back(i);
+  for (size_t j = 0; j < f.tasks.size(); ++j) {
+    const Task& t = *f.tasks[j];
     if (t.dim > 0 && t.weight > 0.0 && t.weight >= weight_ratio * w_max &&
-        f.A_task.block(f.task_row[i], 0, t.dim, nv).any()) {
-      blocks.emplace_back(f.task_row[i], t.dim);
-      rows += t.dim;
-    }
+        f.A_task.block(f.task_row[j], 0, t.dim, nv).any())
+      pieces.push_back(n_contacts + static_cast<int>(j));
   }
+  return pieces;
+}
+
+double NativeTick::conditioning(double weight_ratio, double structural_rank) const {
+  const Formulation& f = *formulation;
+  const int nv = state->nv, n_contacts = static_cast<int>(f.contacts.size());
   conditioning_method_ = 0;
-  if (rows == 0) return 1.0;
+  const std::vector<int> pieces = primary_pieces(weight_ratio);
+  if (pieces.empty()) return 1.0;
+  const auto known = design_ranks_.find(pieces);
+  if (known == design_ranks_.end()) return -1.0;
+  const int design_rank = known->second;
+  int rows = 0;
+  for (int p : pieces) rows += p < n_contacts ? f.contacts[p]->dim : f.tasks[p - n_contacts]->dim;
   Eigen::MatrixXd B(rows, nv);
   int r = 0;
-  for (size_t k = 0; k < blocks.size(); ++k) {
-    const auto [first, n] = blocks[k];
-    if (static_cast<int>(k) < n_contact_blocks)
-      B.middleRows(r, n) = f.Jc.middleRows(first, n);
-    else
-      B.middleRows(r, n) = f.A_task.block(first, 0, n, nv);
-    r += n;
+  for (int p : pieces) {
+    if (p < n_contacts) {
+      const int n = f.contacts[p]->dim;
+      B.middleRows(r, n) = f.Jc.middleRows(f.contact_row[p], n);
+      r += n;
+    } else {
+      const int n = f.tasks[p - n_contacts]->dim;
+      B.middleRows(r, n) = f.A_task.block(f.task_row[p - n_contacts], 0, n, nv);
+      r += n;
+    }
   }
   // σ² are the eigenvalues of the smaller Gram matrix (B Bᵀ or Bᵀ B), several times cheaper than an SVD of B;
-  // their absolute error is about ε λ_max, so ρ² = λ_min / λ_max is trusted only when it is at least
-  // GRAM_TRUSTED (ρ ≥ 1e-3, then exact to about 1e-10 relative) and no σ is near the structural cut; below,
-  // nearly lost or structurally dependent rows, the SVD decides as before
-  if (gram_skips_ > 0) {
-    --gram_skips_;
-  } else {
+  // their absolute error is about ε λ_max, so σ_r² (the r-th largest, the smaller ones being the rows'
+  // structural zeros) is trusted only when it is at least GRAM_TRUSTED λ_max (ρ ≥ 1e-3, then exact to about
+  // 1e-10 relative); below, a direction nearly lost, the SVD decides
+  if (design_rank > 0) {
     const Eigen::MatrixXd G = rows <= nv ? Eigen::MatrixXd(B * B.transpose()) : Eigen::MatrixXd(B.transpose() * B);
     const Eigen::VectorXd lambda =
         Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(G, Eigen::EigenvaluesOnly).eigenvalues();  // ascending
-    const double l_max = lambda[lambda.size() - 1], l_min = lambda[0];
+    const Eigen::Index m = lambda.size();
+    const double l_max = lambda[m - 1], l_r = lambda[m - std::min<Eigen::Index>(design_rank, m)];
     if (!(l_max > 0.0)) return 1.0;
-    const double trusted = std::max(GRAM_TRUSTED, 4.0 * structural_rank * structural_rank);
     conditioning_method_ = 1;
-    if (l_min >= trusted * l_max) return std::sqrt(l_min / l_max);
-    gram_skips_ = GRAM_RETRY;  // not settled: dependent rows, which usually stay so
+    if (l_r >= GRAM_TRUSTED * l_max) return std::sqrt(l_r / l_max);
   }
   conditioning_method_ = 2;
   const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(B).singularValues();  // descending
   if (!(sv.size() > 0) || sv[0] <= 0.0) return 1.0;
   Eigen::Index i = 0;
-  for (Eigen::Index k = 0; k < sv.size(); ++k)
-    if (sv[k] > structural_rank * sv[0]) i = k;
+  if (design_rank > 0) {
+    i = std::min<Eigen::Index>(design_rank, sv.size()) - 1;
+  } else {  // unknown (or 0): the smallest σ above the structural cut
+    for (Eigen::Index k = 0; k < sv.size(); ++k)
+      if (sv[k] > structural_rank * sv[0]) i = k;
+  }
   return sv[i] / sv[0];
 }
 

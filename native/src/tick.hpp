@@ -13,6 +13,7 @@
 
 #include <array>
 #include <chrono>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -58,18 +59,24 @@ class NativeTick {
   /// One tick at (q, v) and time t (s); returns a TickStatus.
   int tick(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v, double t);
 
-  /// ρ = σ_min / σ_max of the primary rows of the last assembled tick, as ``QPController.conditioning``
-  /// computes it (wbc/qp_controller.py): the active contacts' J_c rows and the q̈ blocks of the tasks with a
-  /// weight > 0, at least ``weight_ratio`` times the largest task weight and a q̈ block that is not zero;
-  /// singular values at or below ``structural_rank`` σ_max left out; 1 when there are no such rows or
-  /// σ_max = 0.  Dimensionless.  From the eigenvalues of the rows' Gram matrix when they settle it (no σ below
-  /// 1e-3 σ_max), else from an SVD; a task set whose rows are dependent by design (where the Gram matrix never
-  /// settles it: its structural zeros and a direction nearly lost look the same to it) goes straight to the
-  /// SVD, trying the Gram matrix again every ``GRAM_RETRY`` checks.  ``conditioning_method`` says which decided.
+  /// The pieces whose rows are primary at the last assembled tick, numbered as wbc/conditioning.py's
+  /// ``primary_pieces``: contact i as i, task j as contacts.size() + j.  The active contacts with rows, and the
+  /// tasks with a weight > 0, at least ``weight_ratio`` times the largest task weight and a q̈ block not zero.
+  std::vector<int> primary_pieces(double weight_ratio) const;
+
+  /// ρ = σ_r / σ_max of the primary rows of the last assembled tick, r their design rank, as
+  /// ``QPController.conditioning`` computes it (wbc/conditioning.py); 1 when there are no primary rows or
+  /// σ_max = 0; −1 when no design rank was given for these pieces (``set_design_rank``).  Dimensionless.  From
+  /// the eigenvalues of the rows' Gram matrix when they settle it (σ_r² at least GRAM_TRUSTED σ_max²), else
+  /// from an SVD; a design rank given as −1 (unknown) takes the smallest σ above ``structural_rank`` σ_max,
+  /// from the SVD.  ``conditioning_method`` says which decided.
   double conditioning(double weight_ratio, double structural_rank) const;
 
-  /// How the last ``conditioning`` was decided: 0 not at all (no rows, or σ_max = 0 in the Gram matrix),
-  /// 1 the Gram matrix, 2 the SVD.
+  /// Keep r (−1: unknown) as the design rank of the rows of ``pieces`` (numbered as ``primary_pieces``).
+  void set_design_rank(const std::vector<int>& pieces, int rank) { design_ranks_[pieces] = rank; }
+
+  /// How the last ``conditioning`` was decided: 0 not at all (no rows, no design rank, or σ_max = 0 in the
+  /// Gram matrix), 1 the Gram matrix, 2 the SVD.
   int conditioning_method() const { return conditioning_method_; }
 
   void reset();
@@ -97,7 +104,7 @@ class NativeTick {
   double* info_ = nullptr;
   SolveResult result_;
   std::array<double, 3> timings_{0.0, 0.0, 0.0};
-  mutable int gram_skips_ = 0;  // checks left that go straight to the SVD (conditioning)
+  std::map<std::vector<int>, int> design_ranks_;  // by primary pieces (set_design_rank)
   mutable int conditioning_method_ = 0;
 };
 
