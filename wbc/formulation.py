@@ -155,6 +155,12 @@ class QPFormulation:
         self.row_groups += [RowGroup(con.name, con.group, ineq) for con, ineq in self._constraint_views if con.n_in]
 
     @property
+    def read_out(self) -> tuple[slice, slice, list[tuple[str, slice]]]:
+        """Where a result's q̈, τ and each contact's force (by name) sit in x = [q̈; τ; λ]."""
+        L = self.layout
+        return L.qdd, L.tau, [(c.name, L.force_slice(c.name)) for c in self.contacts]
+
+    @property
     def constant_C(self) -> bool:
         """True when the solver's inequality matrix C is the same every tick (the full formulation with
         built-in constraints; with τ eliminated C = C_x T changes with M): the solver need not get it again."""

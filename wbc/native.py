@@ -451,9 +451,8 @@ class NativeQP:
         self._tick.bind_buffers(self.inputs, self.states, self.x, f.state.M, f.state.h, f.Jf, self.q_last, self.info)
         self._tick.bind_inputs(scalars, arrays, references, measured, ConstantReference, SampledReference,
                                _assign_parts, silence_float_errors, restore_float_errors)
-        L = f.layout  # an OK tick's ControlResult, made in C++ by run_record (QPController.compute's fast lane)
-        self._tick.bind_record(ControlResult, Status.OK, "native", L.qdd, L.tau,
-                               [(c.name, L.force_slice(c.name)) for c in f.contacts])
+        # an OK tick's ControlResult, made in C++ by run_record (QPController.compute's fast lane)
+        self._tick.bind_record(ControlResult, Status.OK, "native", *f.read_out)
         self._run = self._tick.run
         self._run_record = self._tick.run_record  # QPController.compute's fast lane
         #: the conditioning check's clock (``check_countdown``, ``near_singularity``: see QPController's

@@ -119,8 +119,7 @@ class QPController(Controller):
             if con.group == "torque_limits":
                 tau_max = np.minimum(tau_max, con.limits)
         self._clip_limits = tau_max
-        L = self.formulation.layout  # where the result's pieces sit in x
-        self._read_out = (L.qdd, L.tau, [(c.name, L.force_slice(c.name)) for c in self.formulation.contacts])
+        self._read_out = self.formulation.read_out  # where the result's pieces sit in x
         self._check_clock = CheckClock() if self._native is None else self._native.check_clock  # singularity_check
         self._design_ranks = DesignRanks(self.formulation)  # the primary rows' rank by design (conditioning)
         # the compiled path's own input checks (_checked) and conditioning ratio (singularity_check), unless a
