@@ -9,7 +9,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import robots
 from tasks import (AccelerationRegularization, BaseOrientationTask, CentroidalMomentumTask, CoMTask, ContactForceTask,
                    ForceRegularization, FrameOrientationTask, FramePositionTask, FrameTask, PointContact, PostureTask,
                    SurfaceContact, SwingFootTask, TorqueRegularization)
@@ -43,7 +42,7 @@ def arm_tasks(robot):
             FrameOrientationTask(robot.tool_frame, M.rotation, mask=(0, 1, 1)),
             PostureTask(robot.q0, weight=1e-2),
             PostureTask(robot.q0, joints=[names[1], names[4]], name="subset"),
-            AccelerationRegularization(1e-4), TorqueRegularization(1e-5)]
+            AccelerationRegularization(1e-4), TorqueRegularization(1e-5), ForceRegularization(1e-5)]
 
 
 def legged_tasks(robot):
@@ -91,8 +90,8 @@ def design_case(name: str):
         return robot, [FrameTask(robot.tool_frame, position=np.zeros(3), orientation=np.eye(3))], [], 3
     if name == "point_twice":  # a contact and a position task on one point: the same three rows twice
         robot = cached_robot("panda", "table")
-        return robot, [FramePositionTask(robot.tool_frame, np.zeros(3))], [PointContact("c", robot.tool_frame, np.eye(3),
-                                                                                          mu=0.5)], 3
+        contact = PointContact("c", robot.tool_frame, np.eye(3), mu=0.5)
+        return robot, [FramePositionTask(robot.tool_frame, np.zeros(3))], [contact], 3
     if name == "pose_and_point":
         robot = cached_robot("panda", "table")
         M = tool_pose(robot)

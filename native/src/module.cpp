@@ -802,8 +802,8 @@ NB_MODULE(_native, m) {
         t.tick->set_design_rank(pieces, rank);
       }, "pieces"_a, "rank"_a, "Keep the design rank (-1: unknown) of the rows of these primary pieces.")
       .def_prop_ro("conditioning_method", [](const PyTick& t) { return t.tick->conditioning_method(); },
-                   "How the last conditioning ratio was decided: 0 not at all (no rows, no design rank), 1 the Gram matrix, 2 the "
-                   "SVD (native/src/tick.hpp).")
+                   "How the last conditioning ratio was decided: 0 not at all (no rows, no design rank), 1 the Gram "
+                   "matrix, 2 the SVD (native/src/tick.hpp).")
       .def("reset", [](PyTick& t) { t.tick->reset(); }, "Cold solver start and integrators at zero.")
       .def_prop_ro("timings", [](const PyTick& t) {
         auto a = t.tick->timings();
