@@ -669,7 +669,7 @@ def test_native_conditioning_with_rows_dependent_by_design(panda, rng):
         return regularised([FramePositionTask(panda.tool_frame, panda_pose(panda).translation, weight=1.0),
                             PostureTask(panda.q0, weight=1e-3)], [c])
 
-    def dependent_pose():  # nine rows of rank six; near the stretched-out pose a sixth direction nearly lost
+    def dependent_pose():  # nine rows of rank six; near the stretched-out pose one of the six nearly lost
         c = contacts_of(panda)["pyramid4"]()
         return regularised([frame_tasks(panda)["pose"](), PostureTask(panda.q0, weight=1e-3)], [c])
 
