@@ -95,10 +95,9 @@ class Task(ABC):
     def motion_jacobian(self, state: RobotState) -> np.ndarray | None:
         """The q̈ columns of this task's rows A at ``state`` (dim x nv; read before the state's next update, so a
         view of its arrays will do), computed from ``state`` alone and changing nothing (``fill`` writes the same
-        block): the conditioning check evaluates it at
-        configurations the robot is not in, to learn the rank the primary rows have by design
-        (``wbc.conditioning``).  None (the default) when the task does not say; the check then tells the
-        structural zeros of its rows' singular values from lost directions by size alone."""
+        block): the conditioning check evaluates it at configurations the robot is not in, to learn the rank the
+        primary rows have by design (``wbc.conditioning``).  None (the default) when the task does not say; the
+        check then tells the structural zeros of its rows' singular values from lost directions by size alone."""
         return None
 
     def reset(self) -> None:
