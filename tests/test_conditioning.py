@@ -13,7 +13,8 @@ from tasks import (AccelerationRegularization, BaseOrientationTask, CentroidalMo
                    ForceRegularization, FrameOrientationTask, FramePositionTask, FrameTask, PointContact, PostureTask,
                    SurfaceContact, SwingFootTask, TorqueRegularization)
 from tests.conftest import cached_robot
-from tests.legged_helpers import legged_robot
+from tests.legged_helpers import legged_robot, random_floating_state
+from tests.test_native import panda_pose
 from wbc import QPController
 from wbc.conditioning import STRUCTURAL_RANK, DesignRanks, primary_pieces, primary_rows
 from wbc.formulation import QPFormulation
@@ -21,18 +22,8 @@ from wbc.protocol import Layout, Task, TickContext
 from wbc.state import RobotState
 
 
-def state_near(robot, rng, spread: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
-    return pin.integrate(robot.model, robot.q0, rng.uniform(-spread, spread, robot.nv)), rng.uniform(-1, 1, robot.nv)
-
-
-def tool_pose(robot):
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, robot.q0)
-    return data.oMf[robot.model.getFrameId(robot.tool_frame)]
-
-
 def arm_tasks(robot):
-    M = tool_pose(robot)
+    M = panda_pose(robot)
     tilted = pin.exp3(np.array([0.2, -0.3, 0.4]))
     names = [robot.model.names[j] for j in range(1, robot.model.njoints)]
     return [FrameTask(robot.tool_frame, position=M.translation, orientation=M.rotation),
@@ -61,7 +52,7 @@ def test_motion_jacobian_is_the_qdd_block_fill_writes(name, rng):
     tasks.append(ContactForceTask(contact, [0.0, 0.0, 10.0]))
     f = QPFormulation(robot.model, tasks, [contact])
     for _ in range(3):
-        f.update_state(*state_near(robot, rng))
+        f.update_state(*random_floating_state(robot, rng, spread=0.5))
         f.assemble(TickContext(0.1, {}, 1e-3))
         for t in f.tasks:
             np.testing.assert_array_equal(t.motion_jacobian(f.state), f.A_task[f.task_rows[t.name], :f.layout.nv],
@@ -75,7 +66,7 @@ def test_motion_jacobian_captures_nothing(rng):
     task = SwingFootTask(solo.feet[0].frame, 0.0, 0.3, np.zeros(3))
     f = QPFormulation(solo.model, [task])
     twin = f.state.twin()
-    twin.update(*state_near(solo, rng))
+    twin.update(*random_floating_state(solo, rng, spread=0.5))
     J = task.motion_jacobian(twin)
     f.update_state(solo.q0, np.zeros(solo.nv))
     f.assemble(TickContext(0.1, {}, 1e-3))
@@ -94,7 +85,7 @@ def design_case(name: str):
         return robot, [FramePositionTask(robot.tool_frame, np.zeros(3))], [contact], 3
     if name == "pose_and_point":
         robot = cached_robot("panda", "table")
-        M = tool_pose(robot)
+        M = panda_pose(robot)
         return robot, [FrameTask(robot.tool_frame, position=M.translation, orientation=M.rotation)], \
             [PointContact("c", robot.tool_frame, np.eye(3), mu=0.5)], 6
     if name == "four_feet":
@@ -153,7 +144,7 @@ def test_unknown_design_rank_falls_back_to_the_threshold(rng):
     robot = cached_robot("planar_3r")
     qp = QPController(robot, [JointRowsTask([0, 1]), JointRowsTask([1], name="again"),
                               AccelerationRegularization(1e-6), TorqueRegularization(1e-6)], path="python")
-    qp.compute(*state_near(robot, rng), 0.0)
+    qp.compute(*random_floating_state(robot, rng, spread=0.5), 0.0)
     cond = qp.conditioning()
     assert cond.design_rank is None
     assert cond.ratio == pytest.approx(1.0 / np.sqrt(2.0), rel=1e-12)  # σ = √2, 1 and a structural 0

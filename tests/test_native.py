@@ -84,6 +84,14 @@ def regularised(tasks=(), contacts=(), constraints=()):
 
 # ------------------------------------------------------------------------------------------------ the pieces
 
+def near_stretched(robot, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """The Panda nearly straight (joint 4 at −eps rad, the others at eps), at rest: a direction of a full pose
+    task's rows nearly lost (exactly at eps = 0)."""
+    q = np.full(robot.nq, eps)
+    q[3] = -eps
+    return q, np.zeros(robot.nv)
+
+
 def panda_pose(robot, frame=None):
     model = robot.model
     data = model.createData()
@@ -677,14 +685,9 @@ def test_native_conditioning_with_rows_dependent_by_design(panda, rng):
         return regularised([FramePositionTask(panda.tool_frame, panda_pose(panda).translation, weight=1.0),
                             PostureTask(panda.q0, weight=0.5)])
 
-    def near_stretched(eps):  # the arm nearly straight: a direction of the pose rows nearly lost
-        q = np.full(panda.nq, eps)
-        q[3] = -eps
-        return q, np.zeros(panda.nv)
-
     states = [random_state(panda, rng) for _ in range(40)]
-    states[20:20] = [near_stretched(eps) for eps in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)]  # ρ from about 1e-2 down
-    states += [near_stretched(eps) for eps in (0.0, 0.0, 1e-6, 1e-7, 1e-5)]
+    states[20:20] = [near_stretched(panda, eps) for eps in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)]  # ρ from about 1e-2 down
+    states += [near_stretched(panda, eps) for eps in (0.0, 0.0, 1e-6, 1e-7, 1e-5)]
     ratios_of = {}
     for make in (dependent, dependent_pose, free):
         _, nat = pair(panda, make, True)
@@ -867,15 +870,13 @@ def test_fast_lane_record_is_the_python_paths_and_checks_on_the_same_ticks(panda
 
     py, nat = pair(panda, make, True)
     assert nat._fast_lane
-    near_stretched = np.full(panda.nq, 1e-3)  # ρ ≈ 7e-4
-    near_stretched[3] = -1e-3
     checks = {"python": [], "native": []}
     for ctrl in (py, nat):
         def counted(*args, _ctrl=ctrl, _original=type(ctrl).singularity_check):
             checks[_ctrl.path].append(k)
             return _original(_ctrl, *args)
         ctrl.singularity_check = counted  # the instance's own: the fast lane (decided from the class) stays
-    states = [random_state(panda, rng) for _ in range(10)] + [(near_stretched, np.zeros(panda.nv))] * 4
+    states = [random_state(panda, rng) for _ in range(10)] + [near_stretched(panda, 1e-3)] * 4  # ρ ≈ 7e-4
     states += [random_state(panda, rng) for _ in range(16)]
     previous, statuses = None, []
     for k, (q, v) in enumerate(states):

@@ -430,9 +430,11 @@ class QPController(Controller):
         if not clock.near_singularity:
             return status, message
         f = self.formulation
-        owners = primary_rows(f, primary_pieces(f, self.primary_weight_ratio))[1]
+        n_contacts = len(f.contacts)
+        pieces = primary_pieces(f, self.primary_weight_ratio)
+        primary_tasks = [f.tasks[p - n_contacts] for p in pieces if p >= n_contacts]
         missed = [f"{t.name} {np.linalg.norm(f.A_task[f.task_rows[t.name]] @ x - f.b_task[f.task_rows[t.name]]):.3g}"
-                  for t in f.tasks if f"task {t.name!r}" in owners]
+                  for t in primary_tasks]
         text = (f"near a singularity: the primary contact and task rows nearly lose rank (σ_min/σ_max = {cond.ratio:.3g} "
                 f"< {self.singularity_tolerance:g}, σ_min = {cond.sigma_min:.3g}), mostly along {' and '.join(cond.rows)}"
                 + (f"; primary tasks missed by (‖A x − b‖): {', '.join(missed)}" if missed else ""))
